@@ -1,0 +1,5 @@
+//! Benchmarks (divan). Run with `cargo bench`.
+
+fn main() {
+    divan::main();
+}

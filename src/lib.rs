@@ -1,0 +1,30 @@
+//! # armlock
+//!
+//! Design and simulate arm-locking: stabilising a laser's frequency against the light-travel
+//! time of an inter-spacecraft link (Thorpe & McKenzie 2015, GRACE Follow-On LRI).
+//!
+//! Modules by domain:
+//! - [`design`]: design files (stages, controller expressions, presets);
+//! - [`lti`]: continuous systems as zpk trees, the common currency;
+//! - [`response`]: exact-delay frequency response, margins, Nyquist stability, noise budget;
+//! - [`filter`]: discretisation, sections, decimators;
+//! - [`noise`]: seeded noise sources;
+//! - [`link`]: delay lines and the Doppler input from ranging data;
+//! - [`sim`]: the high-fidelity and economized time-domain models;
+//! - [`spectral`]: Welch and LPSD spectral densities;
+//! - [`plot`]: SVG/PNG figures with an embedded font;
+//! - [`report`]: the paper's reproduction.
+
+pub mod design;
+pub mod error;
+pub mod filter;
+pub mod link;
+pub mod lti;
+pub mod noise;
+pub mod plot;
+pub mod report;
+pub mod response;
+pub mod sim;
+pub mod spectral;
+
+pub use error::{Error, Result};

@@ -1,0 +1,7 @@
+//! The `armlock` command line.
+
+mod cli;
+
+fn main() {
+    std::process::exit(cli::main());
+}
