@@ -1,5 +1,9 @@
 //! The link between the spacecraft: light-travel delay and the Doppler input.
 
+pub mod delay;
+pub mod doppler;
+pub mod readers;
+
 use crate::{Error, Result};
 
 /// A uniformly sampled **one-way** Doppler shift (Hz) between the spacecraft, starting at
