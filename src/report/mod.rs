@@ -1,1 +1,3 @@
-//! (to be written)
+//! The paper's reproduction: `armlock reproduce` and its report.
+
+pub mod page;
