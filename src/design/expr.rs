@@ -217,6 +217,29 @@ pub fn is_valid_name(name: &str) -> bool {
         && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
 }
 
+/// The 0-based character column of the first occurrence of `name` as a whole identifier in
+/// the expression `text`.
+pub(crate) fn name_column(text: &str, name: &str) -> Option<usize> {
+    let chars: Vec<char> = text.chars().collect();
+    let ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    let mut i = 0;
+    while i < chars.len() {
+        if ident(chars[i]) && (i == 0 || !ident(chars[i - 1])) {
+            let mut j = i;
+            while j < chars.len() && ident(chars[j]) {
+                j += 1;
+            }
+            if chars[i..j].iter().copied().eq(name.chars()) {
+                return Some(i);
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    None
+}
+
 struct Parser<'a> {
     chars: Vec<char>,
     pos: usize,

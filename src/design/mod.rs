@@ -156,6 +156,28 @@ impl ZpkStage {
     }
 }
 
+fn roots_summary(r: &[Root]) -> String {
+    let v: Vec<String> = r
+        .iter()
+        .map(|r| match r {
+            Root::Real(f) => format!("{f}"),
+            Root::Pair { f_hz, q } => format!("{f_hz} (pair, q {q})"),
+        })
+        .collect();
+    v.join(", ")
+}
+
+fn zpk_summary(z: &ZpkStage) -> String {
+    let mut s = format!("[{}] k = {}", z.convention.as_str(), z.k);
+    if !z.zeros_hz.is_empty() {
+        s += &format!("; zeros {} Hz", roots_summary(&z.zeros_hz));
+    }
+    if !z.poles_hz.is_empty() {
+        s += &format!("; poles {} Hz", roots_summary(&z.poles_hz));
+    }
+    s
+}
+
 /// One named stage of a design.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Stage {
@@ -413,6 +435,71 @@ impl Design {
             )),
             Err(e) => Err(Error::io(spec, e)),
         }
+    }
+
+    /// A readable account of the parsed design: stages (type, convention, gain, roots in Hz),
+    /// the controller expressions and the other settings. Printed by `armlock design show FILE`.
+    pub fn summary(&self) -> String {
+        use std::fmt::Write;
+        let mut o = String::new();
+        let _ = writeln!(o, "design {} ({})", self.name, self.origin);
+        if !self.description.is_empty() {
+            let _ = writeln!(o, "  {}", self.description);
+        }
+        let _ = writeln!(o, "controller            = {}", self.controller);
+        match &self.economized_controller {
+            Some(e) => {
+                let _ = writeln!(o, "economized_controller = {e}");
+            }
+            None => {
+                let _ = writeln!(o, "economized_controller: none stated");
+            }
+        }
+        let _ = writeln!(o, "stages:");
+        for (name, st) in &self.stages {
+            match st {
+                Stage::Gain { k } => {
+                    let _ = writeln!(o, "  {name}: gain k = {k}");
+                }
+                Stage::Differentiator => {
+                    let _ = writeln!(o, "  {name}: differentiator H(s) = s");
+                }
+                Stage::Zpk(z) => {
+                    let _ = writeln!(o, "  {name}: zpk {}", zpk_summary(z));
+                }
+                Stage::Parallel { branches } => {
+                    let _ = writeln!(o, "  {name}: parallel, {} branches", branches.len());
+                    for (i, b) in branches.iter().enumerate() {
+                        let _ = writeln!(o, "    [{i}] {}", zpk_summary(b));
+                    }
+                }
+            }
+        }
+        let l = &self.link;
+        let _ = writeln!(o, "link: tau = {} s (one way {} s)", l.tau_s, l.tau_s / 2.0);
+        let _ = writeln!(
+            o,
+            "link.economized: zero {} Hz, poles {:?} Hz",
+            l.economized.zero_hz, l.economized.poles_hz
+        );
+        let _ = writeln!(o, "repeater: ugf {} Hz", self.repeater.ugf_hz);
+        let _ = writeln!(o, "actuator: pole {} Hz", self.actuator.pole_hz);
+        for (n, src) in [("laser", &self.noise.laser), ("shot", &self.noise.shot)] {
+            let _ = writeln!(
+                o,
+                "noise.{n}: {} /sqrt(Hz) at 1 Hz, ~ f^{}{}",
+                src.asd_at_1hz,
+                src.exponent,
+                if src.enabled { "" } else { " (disabled)" }
+            );
+        }
+        let s = &self.sim;
+        let _ = writeln!(
+            o,
+            "sim: hifi {} Hz, econ {} Hz, lock at {} s, guard +-{} Hz",
+            s.hifi_rate_hz, s.econ_rate_hz, s.lock_time_s, s.guard_hz
+        );
+        o
     }
 
     /// The stage names, sorted.

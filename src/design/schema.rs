@@ -34,26 +34,49 @@ struct RawDesign {
     sim: SimSettings,
 }
 
+/// A stage as written: one flat table (rather than an internally tagged enum) so that toml
+/// keeps the line and column of every key in its errors; which keys a type takes is checked
+/// after deserialisation.
 #[derive(Deserialize)]
-#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
-enum RawStage {
-    Gain {
-        k: f64,
-    },
-    Zpk {
-        convention: Option<Convention>,
-        #[serde(default = "one")]
-        k: f64,
-        #[serde(default)]
-        zeros_hz: Vec<Root>,
-        #[serde(default)]
-        poles_hz: Vec<Root>,
-    },
-    Parallel {
-        convention: Option<Convention>,
-        branches: Vec<RawBranch>,
-    },
-    Differentiator {},
+#[serde(deny_unknown_fields)]
+struct RawStage {
+    #[serde(rename = "type")]
+    kind: StageKind,
+    convention: Option<Convention>,
+    k: Option<f64>,
+    zeros_hz: Option<Vec<Root>>,
+    poles_hz: Option<Vec<Root>>,
+    branches: Option<Vec<RawBranch>>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum StageKind {
+    Gain,
+    Zpk,
+    Parallel,
+    Differentiator,
+}
+
+impl StageKind {
+    fn name(self) -> &'static str {
+        match self {
+            StageKind::Gain => "gain",
+            StageKind::Zpk => "zpk",
+            StageKind::Parallel => "parallel",
+            StageKind::Differentiator => "differentiator",
+        }
+    }
+
+    /// The keys (besides `type`) a stage of this type takes.
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            StageKind::Gain => &["k"],
+            StageKind::Zpk => &["convention", "k", "zeros_hz", "poles_hz"],
+            StageKind::Parallel => &["convention", "branches"],
+            StageKind::Differentiator => &[],
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -114,7 +137,7 @@ impl<'de> Deserialize<'de> for Root {
 /// Parses and validates `text`; `origin` prefixes every error.
 pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
     let raw: RawDesign = toml::from_str(text).map_err(|e| toml_error(e, text, origin))?;
-    let v = Validator { origin };
+    let v = Validator { origin, text };
 
     let mut stages = BTreeMap::new();
     for (name, rs) in raw.stages {
@@ -125,51 +148,7 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
                 format!("stage name `{name}` cannot be used in an expression: use letters, digits and `_`, starting with a letter or `_`"),
             ));
         }
-        let stage = match rs {
-            RawStage::Gain { k } => {
-                v.finite(&format!("{path}.k"), k)?;
-                Stage::Gain { k }
-            }
-            RawStage::Zpk {
-                convention,
-                k,
-                zeros_hz,
-                poles_hz,
-            } => Stage::Zpk(v.zpk(
-                &path,
-                ZpkStage {
-                    k,
-                    convention: convention.unwrap_or_default(),
-                    zeros_hz,
-                    poles_hz,
-                },
-            )?),
-            RawStage::Parallel {
-                convention,
-                branches,
-            } => {
-                if branches.is_empty() {
-                    return Err(v.err(
-                        &format!("{path}.branches"),
-                        "a parallel stage needs at least one branch",
-                    ));
-                }
-                let mut out = Vec::with_capacity(branches.len());
-                for (i, b) in branches.into_iter().enumerate() {
-                    out.push(v.zpk(
-                        &format!("{path}.branches[{i}]"),
-                        ZpkStage {
-                            k: b.k,
-                            convention: b.convention.or(convention).unwrap_or_default(),
-                            zeros_hz: b.zeros_hz,
-                            poles_hz: b.poles_hz,
-                        },
-                    )?);
-                }
-                Stage::Parallel { branches: out }
-            }
-            RawStage::Differentiator {} => Stage::Differentiator,
-        };
+        let stage = v.stage(&path, rs)?;
         stages.insert(name, stage);
     }
 
@@ -229,11 +208,10 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
     })
 }
 
-/// A toml error as an [`Error::Input`]: origin `file:line:column`, the message with toml's
-/// excerpt of the line, and the key path when toml knows it.
+/// A toml error as an [`Error::Input`]: origin `file:line:column: key.path` (the key path
+/// when toml knows it), the message followed by the offending line with a caret.
 fn toml_error(mut e: toml::de::Error, text: &str, origin: &str) -> Error {
     let span = e.span();
-    let shown = e.to_string();
     // Without the input, toml's Display names the key path instead of quoting the line.
     e.set_input(None);
     let keys = e
@@ -241,35 +219,106 @@ fn toml_error(mut e: toml::de::Error, text: &str, origin: &str) -> Error {
         .lines()
         .find_map(|l| l.strip_prefix("in `").and_then(|l| l.strip_suffix('`')))
         .map(str::to_string);
-    let at = match span {
+    let mut at = match &span {
         Some(s) => {
             let (line, col) = line_col(text, s.start);
             format!("{origin}:{line}:{col}")
         }
         None => origin.to_string(),
     };
-    let at = match keys {
-        Some(k) => format!("{at}: {k}"),
-        None => at,
-    };
-    Error::input(at, shown.trim_end().to_string())
+    if let Some(k) = keys {
+        at = format!("{at}: {k}");
+    }
+    let mut message = e.message().trim_end().to_string();
+    if let Some(s) = span {
+        message.push_str(&snippet(text, s.start, s.end));
+    }
+    Error::input(at, message)
 }
 
 /// 1-based line and column (in characters) of byte offset `pos`.
 fn line_col(text: &str, pos: usize) -> (usize, usize) {
-    let before = &text[..pos.min(text.len())];
+    let pos = floor_char_boundary(text, pos);
+    let before = &text[..pos];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
 }
 
+fn floor_char_boundary(text: &str, pos: usize) -> usize {
+    let mut p = pos.min(text.len());
+    while !text.is_char_boundary(p) {
+        p -= 1;
+    }
+    p
+}
+
+/// The line holding byte offset `start`, with carets under `start..end` (at least one).
+fn snippet(text: &str, start: usize, end: usize) -> String {
+    let (line, col) = line_col(text, start);
+    let content = text
+        .split('\n')
+        .nth(line - 1)
+        .unwrap_or("")
+        .trim_end_matches('\r');
+    let end = floor_char_boundary(text, end.max(start));
+    let start = floor_char_boundary(text, start);
+    let width = text[start..end]
+        .split('\n')
+        .next()
+        .map_or(0, |s| s.chars().count())
+        .max(1);
+    let gutter = " ".repeat(line.to_string().len());
+    format!(
+        "\n{gutter} |\n{line} | {content}\n{gutter} | {}{}",
+        " ".repeat(col - 1),
+        "^".repeat(width)
+    )
+}
+
+/// Byte span of the value at `path` (`a.b[2].c`) in `text`.
+fn locate(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
+    let doc = toml::de::DeTable::parse(text).ok()?;
+    let mut segs: Vec<Result<&str, usize>> = Vec::new();
+    for part in path.split('.') {
+        let (name, rest) = part.split_once('[').map_or((part, ""), |(n, r)| (n, r));
+        segs.push(Ok(name));
+        for idx in rest.split('[') {
+            if let Some(i) = idx.strip_suffix(']') {
+                segs.push(Err(i.parse().ok()?));
+            }
+        }
+    }
+    let (first, rest) = segs.split_first()?;
+    let mut v = doc.get_ref().get(*first.as_ref().ok()?)?;
+    for seg in rest {
+        v = match seg {
+            Ok(name) => v.get_ref().as_table()?.get(*name)?,
+            Err(idx) => v.get_ref().get(*idx)?,
+        };
+    }
+    Some(v.span())
+}
+
 struct Validator<'a> {
     origin: &'a str,
+    text: &'a str,
 }
 
 impl Validator<'_> {
+    /// An error at `path`, with its line and column and an excerpt when it can be found.
     fn err(&self, path: &str, message: impl Into<String>) -> Error {
-        Error::input(format!("{}: {path}", self.origin), message)
+        let message = message.into();
+        match locate(self.text, path) {
+            Some(s) => {
+                let (line, col) = line_col(self.text, s.start);
+                Error::input(
+                    format!("{}:{line}:{col}: {path}", self.origin),
+                    format!("{message}{}", snippet(self.text, s.start, s.end)),
+                )
+            }
+            None => Error::input(format!("{}: {path}", self.origin), message),
+        }
     }
 
     fn finite(&self, path: &str, x: f64) -> Result<()> {
@@ -323,6 +372,75 @@ impl Validator<'_> {
         }
     }
 
+    fn stage(&self, path: &str, rs: RawStage) -> Result<Stage> {
+        let kind = rs.kind;
+        let present = [
+            ("convention", rs.convention.is_some()),
+            ("k", rs.k.is_some()),
+            ("zeros_hz", rs.zeros_hz.is_some()),
+            ("poles_hz", rs.poles_hz.is_some()),
+            ("branches", rs.branches.is_some()),
+        ];
+        for (key, here) in present {
+            if here && !kind.keys().contains(&key) {
+                let takes = if kind.keys().is_empty() {
+                    "no other keys".to_string()
+                } else {
+                    format!("only {}", kind.keys().join(", "))
+                };
+                return Err(self.err(
+                    &format!("{path}.{key}"),
+                    format!("a `{}` stage takes {takes} (besides `type`)", kind.name()),
+                ));
+            }
+        }
+        Ok(match kind {
+            StageKind::Gain => {
+                let k =
+                    rs.k.ok_or_else(|| self.err(path, "a `gain` stage needs `k`"))?;
+                self.finite(&format!("{path}.k"), k)?;
+                Stage::Gain { k }
+            }
+            StageKind::Zpk => Stage::Zpk(self.zpk(
+                path,
+                ZpkStage {
+                    k: rs.k.unwrap_or(1.0),
+                    convention: rs.convention.unwrap_or_default(),
+                    zeros_hz: rs.zeros_hz.unwrap_or_default(),
+                    poles_hz: rs.poles_hz.unwrap_or_default(),
+                },
+            )?),
+            StageKind::Parallel => {
+                let branches = rs.branches.ok_or_else(|| {
+                    self.err(
+                        path,
+                        "a `parallel` stage needs `branches = [{ k = .., poles_hz = [..] }, ...]`",
+                    )
+                })?;
+                if branches.is_empty() {
+                    return Err(self.err(
+                        &format!("{path}.branches"),
+                        "a parallel stage needs at least one branch",
+                    ));
+                }
+                let mut out = Vec::with_capacity(branches.len());
+                for (i, b) in branches.into_iter().enumerate() {
+                    out.push(self.zpk(
+                        &format!("{path}.branches[{i}]"),
+                        ZpkStage {
+                            k: b.k,
+                            convention: b.convention.or(rs.convention).unwrap_or_default(),
+                            zeros_hz: b.zeros_hz,
+                            poles_hz: b.poles_hz,
+                        },
+                    )?);
+                }
+                Stage::Parallel { branches: out }
+            }
+            StageKind::Differentiator => Stage::Differentiator,
+        })
+    }
+
     fn zpk(&self, path: &str, z: ZpkStage) -> Result<ZpkStage> {
         self.finite(&format!("{path}.k"), z.k)?;
         for (key, roots) in [("zeros_hz", &z.zeros_hz), ("poles_hz", &z.poles_hz)] {
@@ -347,21 +465,45 @@ impl Validator<'_> {
         Ok(())
     }
 
+    /// An error in the expression at `path`, pointing at `column` (0-based, in characters)
+    /// of the expression; the origin's line:column is the character's place in the file when
+    /// the expression is a plain one-line string.
+    fn expr_err(&self, path: &str, e: &super::ParseError) -> Error {
+        let span = locate(self.text, path);
+        let origin = match span {
+            Some(s) => {
+                let raw = &self.text[s.clone()];
+                let plain = raw.len() == e.text.len() + 2 && raw[1..raw.len() - 1] == e.text;
+                let (line, col) = line_col(self.text, s.start);
+                let col = if plain { col + 1 + e.column } else { col };
+                format!("{}:{line}:{col}: {path}", self.origin)
+            }
+            None => format!("{}: {path}", self.origin),
+        };
+        Error::input(origin, e.to_string())
+    }
+
     fn expr(&self, path: &str, text: &str, stages: &BTreeMap<String, Stage>) -> Result<Expr> {
-        let e = Expr::parse(text).map_err(|e| self.err(path, e.to_string()))?;
+        let e = Expr::parse(text).map_err(|e| self.expr_err(path, &e))?;
         for n in e.stage_names() {
             if !stages.contains_key(n) {
                 let known: Vec<&str> = stages.keys().map(String::as_str).collect();
-                return Err(self.err(
+                let message = format!(
+                    "unknown stage `{n}`; known stages: {}",
+                    if known.is_empty() {
+                        "none (define them under [stages.NAME])".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                );
+                let column = super::expr::name_column(text, n).unwrap_or(0);
+                return Err(self.expr_err(
                     path,
-                    format!(
-                        "unknown stage `{n}` in `{text}`; known stages: {}",
-                        if known.is_empty() {
-                            "none (define them under [stages.NAME])".to_string()
-                        } else {
-                            known.join(", ")
-                        }
-                    ),
+                    &super::ParseError {
+                        message,
+                        column,
+                        text: text.to_string(),
+                    },
                 ));
             }
         }
