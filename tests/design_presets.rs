@@ -167,3 +167,22 @@ fn auxiliary_systems_closed_form() {
     );
     assert_eq!(d.stage_lti("G9"), None);
 }
+
+#[test]
+fn grace_fo_written_dc_normalized_gives_the_same_controller() {
+    // Gains converted by make_fixtures.py (numpy), compared against the numpy zpk evaluation.
+    let path = format!(
+        "{}/fixtures/design/grace-fo-dc-normalized.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let d = Design::load(&path).unwrap();
+    assert!(d.stages.values().all(|s| match s {
+        Stage::Zpk(z) => z.convention == Convention::DcNormalized,
+        Stage::Parallel { branches } => branches
+            .iter()
+            .all(|b| b.convention == Convention::DcNormalized),
+        _ => true,
+    }));
+    check(&d.controller_lti(), "grace-fo.csv");
+    check(&d.economized_controller_lti().unwrap(), "grace-fo-econ.csv");
+}
