@@ -86,6 +86,9 @@ fn errors_point_at_the_column() {
         ("", 0, "empty expression"),
         ("   ", 3, "empty expression"),
         ("A * (B + ^2)", 9, "unexpected `^`"),
+        ("A^65", 2, "at most 64"),
+        ("A^99999999999999999999", 2, "at most 64"),
+        ("A *\t\n* B", 5, "unexpected `*`"),
     ];
     for (t, col, word) in cases {
         let e = Expr::parse(t).expect_err(t);
@@ -94,9 +97,20 @@ fn errors_point_at_the_column() {
         // The display shows the expression and a caret under the column.
         let shown = e.to_string();
         let lines: Vec<&str> = shown.lines().collect();
-        assert_eq!(lines[1], format!("  {t}"));
+        assert_eq!(lines[1], format!("  {}", t.replace(['\t', '\n'], " ")));
         assert_eq!(lines[2], format!("  {}^", " ".repeat(col)));
     }
+}
+
+#[test]
+fn nesting_is_limited_not_a_stack_overflow() {
+    let ok = format!("{}A{}", "(".repeat(64), ")".repeat(64));
+    assert_eq!(p(&ok), s("A"));
+    let deep = format!("{}A{}", "(".repeat(100_000), ")".repeat(100_000));
+    let e = Expr::parse(&deep).unwrap_err();
+    assert_eq!(e.column, 64);
+    assert!(e.message.contains("nested too deep"));
+    assert_eq!(p("A^64"), pow(s("A"), 64));
 }
 
 #[test]

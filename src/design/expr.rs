@@ -8,12 +8,19 @@
 //! power   := atom ('^' integer)?        integer >= 1; `A^2^3` must be written `(A^2)^3`
 //! atom    := name | '(' sum ')'         name = [A-Za-z_][A-Za-z0-9_]*
 //! ```
+//! Limits (errors, not crashes): powers up to [`MAX_POWER`], parentheses nested up to
+//! [`MAX_DEPTH`] deep.
 //! `^` binds tighter than `*`, which binds tighter than `+`. Parentheses are kept in the tree
 //! (`(A * B) * C` is a product whose first factor is a product), so that an expression prints
 //! back ([`std::fmt::Display`]) to text that parses to the same tree.
 
 use crate::lti::Lti;
 use std::fmt;
+
+/// The largest power `^n` accepted (each power is expanded into `n` stages in series).
+pub const MAX_POWER: u32 = 64;
+/// The deepest nesting of parentheses accepted.
+pub const MAX_DEPTH: usize = 64;
 
 /// A parsed controller expression.
 ///
@@ -50,7 +57,13 @@ impl fmt::Display for ParseError {
     /// Shows the message, the expression and a caret under the offending character.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "{} (column {})", self.message, self.column + 1)?;
-        writeln!(f, "  {}", self.text)?;
+        // Tabs and newlines become spaces so that the caret lines up.
+        let shown: String = self
+            .text
+            .chars()
+            .map(|c| if c.is_whitespace() { ' ' } else { c })
+            .collect();
+        writeln!(f, "  {shown}")?;
         write!(f, "  {}^", " ".repeat(self.column))
     }
 }
@@ -64,6 +77,7 @@ impl Expr {
         let mut p = Parser {
             chars: text.chars().collect(),
             pos: 0,
+            depth: 0,
             text,
         };
         p.skip_ws();
@@ -243,6 +257,7 @@ pub(crate) fn name_column(text: &str, name: &str) -> Option<usize> {
 struct Parser<'a> {
     chars: Vec<char>,
     pos: usize,
+    depth: usize,
     text: &'a str,
 }
 
@@ -321,9 +336,15 @@ impl Parser<'_> {
             return Err(self.error("expected an integer power >= 1 after `^`"));
         }
         let digits: String = self.chars[start..self.pos].iter().collect();
-        let n: u32 = match digits.parse() {
-            Ok(n) if n >= 1 => n,
-            _ => return Err(self.error_at(start, "expected an integer power >= 1 after `^`")),
+        let n: u32 = match digits.parse::<u64>() {
+            Ok(0) => return Err(self.error_at(start, "expected an integer power >= 1 after `^`")),
+            Ok(n) if n <= u64::from(MAX_POWER) => n as u32,
+            _ => {
+                return Err(self.error_at(
+                    start,
+                    &format!("power too large: at most {MAX_POWER} is supported"),
+                ))
+            }
         };
         if self.peek() == Some('.') {
             return Err(self.error("expected an integer power >= 1 after `^`, not a decimal"));
@@ -341,6 +362,12 @@ impl Parser<'_> {
             None => Err(self.error("unexpected end of expression: expected a stage name or `(`")),
             Some('(') => {
                 let open = self.pos;
+                if self.depth == MAX_DEPTH {
+                    return Err(self.error(&format!(
+                        "parentheses nested too deep: at most {MAX_DEPTH} levels are supported"
+                    )));
+                }
+                self.depth += 1;
                 self.pos += 1;
                 self.skip_ws();
                 if self.peek() == Some(')') {
@@ -351,6 +378,7 @@ impl Parser<'_> {
                 match self.peek() {
                     Some(')') => {
                         self.pos += 1;
+                        self.depth -= 1;
                         Ok(e)
                     }
                     None => Err(self.error_at(open, "unclosed `(`")),

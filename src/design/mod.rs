@@ -33,7 +33,7 @@
 mod expr;
 mod schema;
 
-pub use expr::{is_valid_name, Expr, ParseError};
+pub use expr::{is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_POWER};
 
 use crate::lti::Lti;
 use crate::{Error, Result};
