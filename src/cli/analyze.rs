@@ -1,9 +1,308 @@
-//! (to be written)
+//! `armlock analyze`: the exact-delay frequency-domain analysis of a design.
+
+use anyhow::Context;
+use armlock::design::Design;
+use armlock::response::analysis::{analyze_design, delayed_loop, econ_loop};
+use armlock::response::{db, frequency_grid, DesignAnalysis, Loop, LoopReport, MarginSettings};
+use armlock::Error;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 /// Arguments.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Design: a preset name (`grace-fo`, `table2`) or a design file (TOML).
+    #[arg(long, default_value = "grace-fo")]
+    pub design: String,
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "armlock-analyze")]
+    pub out: PathBuf,
+    /// Print summary.json to stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("not yet implemented")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let design = Design::load(&args.design)?;
+    let settings = MarginSettings::default();
+    let a = analyze_design(&design, &settings);
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+
+    let lp = delayed_loop(&design);
+    let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
+    write_file(&args.out.join("response.csv"), &response_csv(&lp, &grid))?;
+    if let Some(le) = econ_loop(&design) {
+        let g = frequency_grid(&settings.grid, &[]);
+        write_file(&args.out.join("response_econ.csv"), &response_csv(&le, &g))?;
+    }
+    write_file(&args.out.join("budget.csv"), &budget_csv(&a))?;
+    let json = serde_json::to_string_pretty(&a).context("serialising summary.json")?;
+    write_file(&args.out.join("summary.json"), &json)?;
+
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{}", summary_text(&a));
+        println!("wrote {}", args.out.display());
+    }
+    Ok(())
+}
+
+fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
+    std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
+    Ok(())
+}
+
+fn response_csv(lp: &Loop, grid: &[f64]) -> String {
+    let mut s = String::with_capacity(grid.len() * 200);
+    s.push_str(
+        "f_Hz,G_dB,G_deg,L_dB,L_deg,CL_dB,CL_deg,GCL_dB,GCL_deg\n\
+         # G controller; L = G*T open loop; CL = 1/(1+L) noise suppression; GCL = G/(1+L) \
+         response to a Doppler/sensing error; magnitudes in dB (20 log10), phases in degrees\n",
+    );
+    for p in lp.bode(grid) {
+        let _ = writeln!(
+            s,
+            "{:.12e},{:.9},{:.6},{:.9},{:.6},{:.9},{:.6},{:.9},{:.6}",
+            p.f,
+            db(p.g.norm()),
+            p.g.arg().to_degrees(),
+            db(p.l.norm()),
+            p.l.arg().to_degrees(),
+            db(p.closed.norm()),
+            p.closed.arg().to_degrees(),
+            db(p.controller_closed.norm()),
+            p.controller_closed.arg().to_degrees(),
+        );
+    }
+    s
+}
+
+fn budget_csv(a: &DesignAnalysis) -> String {
+    let b = &a.budget;
+    let mut s = String::from("f_Hz");
+    let names = armlock::response::NoiseBudget::NAMES;
+    let cols = b.columns();
+    for (n, c) in names.iter().zip(cols.iter()) {
+        if !c.is_empty() {
+            let _ = write!(s, ",{n}_Hz_per_rtHz");
+        }
+    }
+    s.push('\n');
+    for i in 0..b.f.len() {
+        let _ = write!(s, "{:.12e}", b.f[i]);
+        for c in cols.iter() {
+            if !c.is_empty() {
+                let _ = write!(s, ",{:.6e}", c[i]);
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Frequency with a sensible unit.
+fn hz(f: f64) -> String {
+    if f < 1.0 {
+        format!("{:.4} mHz", f * 1e3)
+    } else if f < 1e3 {
+        format!("{:.4} Hz", f)
+    } else {
+        format!("{:.4} kHz", f * 1e-3)
+    }
+}
+
+fn verdict_line(r: &LoopReport) -> String {
+    match &r.nyquist {
+        Err(e) => format!("STABILITY NOT DECIDED ({e})"),
+        Ok(v) if v.stable => "STABLE (Nyquist: 0 encirclements of -1)".to_string(),
+        Ok(v) => {
+            let mut poles = Vec::new();
+            for p in r.growing_poles.poles.iter().filter(|p| p.im >= 0.0) {
+                poles.push(format!(
+                    "{} with e-folding time {:.1} s{}",
+                    if p.im > 0.0 {
+                        format!("pair at {}", hz(p.f_hz))
+                    } else {
+                        "real pole".to_string()
+                    },
+                    p.efold_s,
+                    if p.approx_valid {
+                        ""
+                    } else {
+                        " (seed outside the approximation's range)"
+                    }
+                ));
+            }
+            format!(
+                "UNSTABLE ({} encirclements; growing poles: {})",
+                v.encirclements,
+                if poles.is_empty() {
+                    "none found".to_string()
+                } else {
+                    poles.join("; ")
+                }
+            )
+        }
+    }
+}
+
+fn loop_section(out: &mut String, r: &LoopReport) {
+    let m = &r.margins;
+    let _ = writeln!(out, "\n[{}] {}", r.name, r.description);
+    let _ = writeln!(out, "{}", verdict_line(r));
+    if !r.growing_poles.poles.is_empty() {
+        let _ = writeln!(out, "  poles seeded by: {}", r.growing_poles.approximation);
+    }
+    if r.nyquist_matches_poles == Some(false) {
+        let _ = writeln!(
+            out,
+            "  WARNING: the Nyquist count and the number of right-half-plane roots found differ"
+        );
+    }
+    let row = |out: &mut String, k: &str, v: String| {
+        let _ = writeln!(out, "  {k:<34} {v}");
+    };
+    if let Some(c) = m.lower_ugf {
+        row(
+            out,
+            "lower UGF",
+            format!(
+                "{}  PM {:.2} deg (arg L {:+.2} deg), delay margin {:.4e} s",
+                hz(c.f),
+                c.phase_margin_deg,
+                c.arg_l_deg,
+                c.delay_margin_s
+            ),
+        );
+    }
+    if let Some(c) = m.upper_ugf {
+        row(
+            out,
+            "upper UGF",
+            format!(
+                "{}  PM {:.2} deg (arg L {:+.2} deg), delay margin {:.4e} s",
+                hz(c.f),
+                c.phase_margin_deg,
+                c.arg_l_deg,
+                c.delay_margin_s
+            ),
+        );
+    }
+    let paired = m
+        .crossings
+        .iter()
+        .filter(|c| c.around_null.is_some())
+        .count();
+    row(
+        out,
+        "unity-gain crossings",
+        format!("{} ({} in pairs around nulls)", m.crossings.len(), paired),
+    );
+    if let Some(c) = m.min_phase_margin {
+        row(
+            out,
+            "smallest phase margin",
+            format!(
+                "{:.2} deg at {}{}",
+                c.phase_margin_deg,
+                hz(c.f),
+                c.around_null
+                    .map_or(String::new(), |n| format!(" (around null {})", hz(n)))
+            ),
+        );
+    }
+    if let Some(c) = m.min_delay_margin {
+        row(
+            out,
+            "smallest delay margin",
+            format!("{:.4e} s at {}", c.delay_margin_s, hz(c.f)),
+        );
+    }
+    if let Some(g) = m.gain_margin {
+        row(
+            out,
+            "gain margin (closest to 0 dB)",
+            format!(
+                "{:+.2} dB at {} ({} phase crossings)",
+                g.gain_margin_db,
+                hz(g.f),
+                m.phase_crossings.len()
+            ),
+        );
+    } else {
+        row(
+            out,
+            "gain margin",
+            "infinite (no phase crossing)".to_string(),
+        );
+    }
+    row(
+        out,
+        "modulus margin min|1+L|",
+        format!(
+            "{:.4} at {}",
+            m.modulus_margin.value,
+            hz(m.modulus_margin.f)
+        ),
+    );
+    row(
+        out,
+        "peak noise enhancement",
+        format!(
+            "{:.2} dB at {}",
+            m.peak_noise_enhancement.db,
+            hz(m.peak_noise_enhancement.f)
+        ),
+    );
+    row(
+        out,
+        "closed-loop minimum",
+        format!(
+            "{:.2} dB at {}",
+            m.closed_loop_min.db,
+            hz(m.closed_loop_min.f)
+        ),
+    );
+    row(
+        out,
+        &format!("open-loop peak ({}..{})", hz(m.band.0), hz(m.band.1)),
+        format!(
+            "{:.2} dB at {}",
+            m.open_loop_peak.db,
+            hz(m.open_loop_peak.f)
+        ),
+    );
+    if r.name == "delayed" {
+        row(
+            out,
+            "nulls bridged (below upper UGF)",
+            m.nulls_bridged.to_string(),
+        );
+    }
+    let slopes: Vec<String> = m
+        .controller_slopes
+        .iter()
+        .map(|s| format!("{:.3} at {}", s.slope, hz(s.f)))
+        .collect();
+    row(out, "controller log-slope", slopes.join(", "));
+}
+
+fn summary_text(a: &DesignAnalysis) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "armlock analyze: design {} ({})", a.design, a.origin);
+    let _ = writeln!(
+        out,
+        "grid {} .. {} Hz, {} points/decade, dense around every null (offsets down to {:e} relative)",
+        a.settings.grid.f_min, a.settings.grid.f_max, a.settings.grid.points_per_decade, a.settings.grid.null_min_rel
+    );
+    loop_section(&mut out, &a.delayed);
+    if let Some(e) = &a.econ {
+        loop_section(&mut out, e);
+    }
+    let _ = writeln!(out, "\nnoise budget (delayed loop) dominant source:");
+    for (f, name, v) in &a.budget_dominant {
+        let _ = writeln!(out, "  {:<10} {name} ({v:.3e} Hz/sqrt(Hz))", hz(*f));
+    }
+    out
 }

@@ -12,7 +12,8 @@
 //! - [`nyquist`]: the encirclement count of -1 and the stability verdict ([`nyquist()`]);
 //! - [`poles`]: right-half-plane closed-loop poles of an unstable loop;
 //! - [`pulling`]: the Doppler pulling estimate (paper eq. 3) from a PSD or a series;
-//! - [`budget`]: the noise budget, each source through its own path.
+//! - [`budget`]: the noise budget, each source through its own path;
+//! - [`analysis`]: all of it for a design (what `armlock analyze` shows).
 //!
 //! Sign convention (MODEL.md section 2): a phasemeter reads `local - incoming + shot`, the
 //! controller commands `-G(beat)`, so the loop is a negative-feedback loop with open loop
@@ -29,16 +30,24 @@
 //! assert!((lp.open_loop(10.0).norm() - 1.0).abs() < 1e-12);
 //! ```
 
+pub mod analysis;
+pub mod budget;
 pub mod grid;
 pub mod margins;
 pub mod nyquist;
+pub mod poles;
+pub mod pulling;
 mod roots;
 
+pub use analysis::{analyze_design, analyze_loop, DesignAnalysis, LoopReport};
+pub use budget::{noise_budget, BudgetInputs, NoiseBudget, PowerLaw};
 pub use grid::{frequency_grid, GridSettings};
 pub use margins::{
     stability_margins, Crossing, Extremum, MarginSettings, Margins, PhaseCrossing, Slope,
 };
 pub use nyquist::{nyquist, NyquistVerdict};
+pub use poles::{growing_poles, poly_roots, ClosedLoopPole, PoleSearch};
+pub use pulling::{pulling_from_psd, pulling_from_series};
 
 use crate::lti::Lti;
 use num_complex::Complex64;

@@ -1,0 +1,161 @@
+//! One call that analyses a design: the delayed loop (and the economized loop if the design
+//! states one) with every figure of merit, the Nyquist verdict, the growing poles of an
+//! unstable loop and the noise budget. This is what `armlock analyze` prints and writes.
+
+use super::budget::{noise_budget, BudgetInputs, NoiseBudget, PowerLaw};
+use super::grid::frequency_grid;
+use super::margins::{margins_on_grid, MarginSettings, Margins};
+use super::nyquist::{nyquist, NyquistVerdict};
+use super::poles::{growing_poles, PoleSearch};
+use super::{Arm, Loop};
+use crate::design::{Design, NoiseSource};
+use serde::Serialize;
+
+/// Pade order used to seed the growing-pole search.
+pub const PADE_ORDER: usize = 6;
+
+/// The analysis of one loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopReport {
+    /// Which loop (`"delayed"` or `"econ"`).
+    pub name: String,
+    /// The open loop in words.
+    pub description: String,
+    /// Figures of merit.
+    pub margins: Margins,
+    /// The Nyquist verdict, or why it was refused.
+    pub nyquist: Result<NyquistVerdict, String>,
+    /// Right-half-plane closed-loop poles (searched always; non-empty only if unstable).
+    pub growing_poles: PoleSearch,
+    /// Whether the Nyquist count equals the number of right-half-plane poles found.
+    pub nyquist_matches_poles: Option<bool>,
+}
+
+impl LoopReport {
+    /// `Some(true)` if stable by Nyquist, `Some(false)` if not, `None` if refused.
+    pub fn stable(&self) -> Option<bool> {
+        self.nyquist.as_ref().ok().map(|v| v.stable)
+    }
+}
+
+/// Analyses `lp` on the grid of `settings` (figures of merit, Nyquist, growing poles).
+pub fn analyze_loop(
+    name: &str,
+    description: &str,
+    lp: &Loop,
+    settings: &MarginSettings,
+) -> LoopReport {
+    let nulls = lp.nulls(settings.grid.f_max);
+    let grid = frequency_grid(&settings.grid, &nulls);
+    let margins = margins_on_grid(lp, settings, &grid, &nulls);
+    let nyq = nyquist(lp, &grid).map_err(|e| e.to_string());
+    let poles = growing_poles(lp, PADE_ORDER);
+    let matches = nyq
+        .as_ref()
+        .ok()
+        .map(|v| v.encirclements >= 0 && v.encirclements as usize == poles.count());
+    LoopReport {
+        name: name.to_string(),
+        description: description.to_string(),
+        margins,
+        nyquist: nyq,
+        growing_poles: poles,
+        nyquist_matches_poles: matches,
+    }
+}
+
+/// The full analysis of a design.
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignAnalysis {
+    /// The design's name.
+    pub design: String,
+    /// Where it came from (preset path or file).
+    pub origin: String,
+    /// Round-trip delay (s).
+    pub tau_s: f64,
+    /// The delayed (high-fidelity) loop `G_m (1 - exp(-s tau))`.
+    pub delayed: LoopReport,
+    /// The economized loop `G_econ T_econ`, if the design states an economized controller.
+    pub econ: Option<LoopReport>,
+    /// The noise budget of the delayed loop on the analysis grid.
+    #[serde(skip)]
+    pub budget: NoiseBudget,
+    /// The budget's dominant source near 1, 2 and 3 Hz: (f, source, ASD).
+    pub budget_dominant: Vec<(f64, String, f64)>,
+    /// Settings used.
+    pub settings: MarginSettings,
+    /// armlock version.
+    pub version: String,
+}
+
+/// The delayed loop of a design.
+pub fn delayed_loop(d: &Design) -> Loop {
+    Loop::arm_locking(d.controller_lti(), d.link.tau_s)
+}
+
+/// The economized loop of a design, if it has an economized controller.
+pub fn econ_loop(d: &Design) -> Option<Loop> {
+    d.economized_controller_lti()
+        .map(|g| Loop::new(g, Arm::Rational(d.econ_arm_lti())))
+}
+
+fn power_law(n: &NoiseSource) -> Option<PowerLaw> {
+    n.enabled.then_some(PowerLaw {
+        asd_at_1hz: n.asd_at_1hz,
+        exponent: n.exponent as f64,
+    })
+}
+
+/// The budget inputs of a design (no Doppler ASD).
+pub fn budget_inputs(d: &Design) -> BudgetInputs {
+    BudgetInputs {
+        laser: power_law(&d.noise.laser),
+        shot: power_law(&d.noise.shot),
+        repeater_ugf_hz: d.repeater.ugf_hz,
+        actuator_pole_hz: d.actuator.pole_hz,
+        doppler: None,
+    }
+}
+
+/// Analyses a design: both loops, the budget, with `settings`.
+pub fn analyze_design(d: &Design, settings: &MarginSettings) -> DesignAnalysis {
+    let lp = delayed_loop(d);
+    let delayed = analyze_loop(
+        "delayed",
+        &format!(
+            "L = G_m * (1 - exp(-s tau)), tau = {} s, exact delay",
+            d.link.tau_s
+        ),
+        &lp,
+        settings,
+    );
+    let econ = econ_loop(d).map(|le| {
+        analyze_loop(
+            "econ",
+            "L = G_econ * T_econ (rational economized arm)",
+            &le,
+            settings,
+        )
+    });
+    let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
+    let budget = noise_budget(&lp, &budget_inputs(d), &grid);
+    let budget_dominant = [1.0, 2.0, 3.0]
+        .iter()
+        .map(|&f| {
+            let i = budget.f.partition_point(|&g| g < f).min(budget.f.len() - 1);
+            let (name, v) = budget.dominant(i);
+            (budget.f[i], name.to_string(), v)
+        })
+        .collect();
+    DesignAnalysis {
+        design: d.name.clone(),
+        origin: d.origin.clone(),
+        tau_s: d.link.tau_s,
+        delayed,
+        econ,
+        budget,
+        budget_dominant,
+        settings: settings.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    }
+}

@@ -1,0 +1,108 @@
+//! The Doppler pulling estimate (paper eq. 3, MODEL.md section 3): how far the locked laser is
+//! pulled by the time-varying round-trip Doppler left in its error signal once the constant
+//! part (held from lock acquisition) is subtracted. The laser responds to an error `e` as
+//! `-G/(1+L) e`, so the pulling is the RMS of the Doppler through `G/(1+L)`.
+
+use super::Loop;
+use realfft::RealFftPlanner;
+
+/// `sqrt( integral |G/(1+L)|^2 S(f) df )` (Hz) over a one-sided PSD `psd` (Hz^2/Hz) given on the
+/// grid `f` (Hz, increasing).
+///
+/// Each interval is integrated exactly for an integrand that is a power law between its end
+/// points (`g = g0 (f/f0)^a`), which is exact on power-law spectra and accurate on log grids
+/// where a plain trapezoid overestimates steep spectra; intervals touching `f = 0` or a zero
+/// of the integrand fall back to the trapezoid. Points with `f < 0` are ignored.
+///
+/// ```
+/// use armlock::lti::Lti;
+/// use armlock::response::{pulling_from_psd, Arm, Loop};
+/// // G = 1, T = 1: |G/(1+L)| = 1/2 everywhere; S = 4 Hz^2/Hz over 1 Hz gives 1 Hz.
+/// let lp = Loop::new(Lti::gain(1.0), Arm::Unity);
+/// let p = pulling_from_psd(&lp, &[1.0, 1.5, 2.0], &[4.0, 4.0, 4.0]);
+/// assert!((p - 1.0).abs() < 1e-12);
+/// ```
+pub fn pulling_from_psd(lp: &Loop, f: &[f64], psd: &[f64]) -> f64 {
+    let n = f.len().min(psd.len());
+    let g: Vec<f64> = (0..n)
+        .map(|i| {
+            if f[i] >= 0.0 {
+                lp.controller_closed(f[i]).norm_sqr() * psd[i]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut total = 0.0;
+    for i in 0..n.saturating_sub(1) {
+        let (f0, f1) = (f[i].max(0.0), f[i + 1].max(0.0));
+        if f1 <= f0 {
+            continue;
+        }
+        total += power_law_segment(f0, f1, g[i], g[i + 1]);
+    }
+    total.sqrt()
+}
+
+/// Integral over `[f0, f1]` of the power law through `(f0, g0)` and `(f1, g1)`.
+fn power_law_segment(f0: f64, f1: f64, g0: f64, g1: f64) -> f64 {
+    if f0 > 0.0 && g0 > 0.0 && g1 > 0.0 {
+        let r = f1 / f0;
+        let lr = r.ln();
+        let a1 = (g1 / g0).ln() / lr + 1.0; // exponent + 1
+        let x = a1 * lr;
+        // (r^{a+1} - 1)/(a+1) = lr * expm1(x)/x, stable near a = -1.
+        let factor = if x.abs() < 1e-8 {
+            lr * (1.0 + 0.5 * x)
+        } else {
+            lr * x.exp_m1() / x
+        };
+        g0 * f0 * factor
+    } else {
+        0.5 * (g0 + g1) * (f1 - f0)
+    }
+}
+
+/// The pulling without spectral settings: the RMS (Hz) of the series `x` (Hz, sample interval
+/// `dt` s) filtered through `G/(1+L)`, by Parseval over its real FFT, with the exact
+/// response (delay included) at every bin `k / (N dt)`.
+///
+/// The mean is removed first: the constant part of the Doppler is what is subtracted from the
+/// error signal at lock acquisition (MODEL.md section 4), and any constant left over only
+/// drives the lock transient, since an AC-coupled controller has `G(0) = 0` (no steady
+/// response to a constant); eq. 3 estimates the pulling by the *fluctuating* Doppler. The
+/// DC bin is therefore excluded for every design. The FFT treats the series as periodic: a series
+/// whose ends differ much leaks a step into every bin, so detrend or window it beforehand if
+/// that matters.
+pub fn pulling_from_series(lp: &Loop, dt: f64, x: &[f64]) -> f64 {
+    let n = x.len();
+    if n < 2 || dt.is_nan() || dt <= 0.0 {
+        return 0.0;
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let mut buf: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(n);
+    let mut spec = fft.make_output_vec();
+    if fft.process(&mut buf, &mut spec).is_err() {
+        return f64::NAN;
+    }
+    // Parseval: sum |y_t|^2 = (1/N) sum_k |Y_k|^2 over all N bins; the real FFT holds bins
+    // 0..=N/2, the others being conjugates.
+    let df = 1.0 / (n as f64 * dt);
+    let mut acc = 0.0;
+    for (k, c) in spec.iter().enumerate() {
+        let h = if k == 0 {
+            0.0
+        } else {
+            lp.controller_closed(k as f64 * df).norm_sqr()
+        };
+        let w = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+            1.0
+        } else {
+            2.0
+        };
+        acc += w * h * c.norm_sqr();
+    }
+    (acc / (n as f64 * n as f64)).sqrt()
+}

@@ -1,0 +1,75 @@
+//! `armlock analyze` end to end: outputs, verdict line, bad input.
+
+use std::process::Command;
+
+fn armlock() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_armlock"))
+}
+
+#[test]
+fn grace_fo_writes_outputs_and_says_stable() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = armlock()
+        .args(["analyze", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("STABLE (Nyquist: 0 encirclements"), "{text}");
+    for f in ["response.csv", "summary.json", "budget.csv", "response_econ.csv"] {
+        assert!(dir.path().join(f).exists(), "{f}");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("response.csv")).unwrap();
+    assert!(csv.starts_with("f_Hz,G_dB,G_deg,L_dB,L_deg,CL_dB,CL_deg"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["design"], "grace-fo");
+    assert_eq!(json["delayed"]["nyquist"]["Ok"]["stable"], true);
+    assert!(json["econ"]["margins"]["lower_ugf"]["f"].as_f64().unwrap() > 0.0);
+    assert!(json["version"].is_string());
+}
+
+#[test]
+fn table2_json_says_unstable_with_a_growing_pair() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = armlock()
+        .args(["analyze", "--design", "table2", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["delayed"]["nyquist"]["Ok"]["stable"], false);
+    assert_eq!(json["delayed"]["nyquist"]["Ok"]["encirclements"], 2);
+    assert_eq!(json["delayed"]["growing_poles"]["poles"].as_array().unwrap().len(), 2);
+    assert_eq!(json["delayed"]["nyquist_matches_poles"], true);
+}
+
+#[test]
+fn bad_input_exits_2_with_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = armlock()
+        .args(["analyze", "--design", "no-such-design", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no-such-design") && err.contains("grace-fo"), "{err}");
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "controller = \"G0 * \"\n").unwrap();
+    let out = armlock()
+        .args(["analyze", "--design"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml"), "{err}");
+    assert!(!err.contains("panicked"));
+}
