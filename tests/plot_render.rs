@@ -61,7 +61,7 @@ fn png_and_svg_files_render_with_embedded_font() {
     ] {
         assert!(svg.contains(text), "SVG lacks text {text:?}");
     }
-    assert!(svg.contains("font-family=\"sans-serif\""));
+    assert!(svg.contains("font-family=\"DejaVu Sans, sans-serif\""));
     // The SVG string and the file are the same document.
     assert_eq!(asd_figure().to_svg_string().unwrap(), svg);
 }

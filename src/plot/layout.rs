@@ -8,24 +8,29 @@ use super::{Cell, Figure, Item, Panel, Scale, SeriesKind};
 use crate::{Error, Result};
 
 /// Font sizes in px (SVG font-size is these / 1.24, plotters' convention).
-pub(crate) const TITLE_PX: f64 = 24.0;
-pub(crate) const PANEL_TITLE_PX: f64 = 19.0;
-pub(crate) const LABEL_PX: f64 = 18.0;
-pub(crate) const TICK_PX: f64 = 16.0;
-pub(crate) const LEGEND_PX: f64 = 16.0;
-pub(crate) const TEXT_PX: f64 = 16.0;
+pub(crate) const TITLE_PX: f64 = 25.0;
+pub(crate) const PANEL_TITLE_PX: f64 = 20.0;
+pub(crate) const LABEL_PX: f64 = 19.0;
+pub(crate) const TICK_PX: f64 = 17.0;
+pub(crate) const LEGEND_PX: f64 = 17.0;
+pub(crate) const TEXT_PX: f64 = 17.0;
 /// Length of the tick marks outside the plot area.
 pub(crate) const TICK_LEN: i32 = 5;
 
-/// Register the embedded DejaVu Sans as plotters' "sans-serif" (once per process), so that
-/// nothing depends on system fonts.
+/// The font family name: the embedded DejaVu Sans is registered under this name, and SVG
+/// text carries it as its `font-family`, so a browser uses DejaVu Sans when installed (same
+/// metrics as the layout) and any sans-serif font otherwise.
+pub(crate) const FAMILY: &str = "DejaVu Sans, sans-serif";
+
+/// Register the embedded DejaVu Sans (once per process), so that nothing depends on
+/// system fonts.
 pub(crate) fn ensure_font() -> Result<()> {
     static FONT: OnceLock<std::result::Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         use plotters::style::register_font;
-        register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+        register_font(FAMILY, FontStyle::Normal, dejavu::sans::regular())
             .map_err(|_| "embedded DejaVu Sans regular font is invalid".to_string())?;
-        register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold())
+        register_font(FAMILY, FontStyle::Bold, dejavu::sans::bold())
             .map_err(|_| "embedded DejaVu Sans bold font is invalid".to_string())?;
         Ok(())
     })
@@ -40,7 +45,7 @@ pub(crate) fn text_size(text: &str, size: f64, bold: bool) -> (i32, i32) {
     } else {
         FontStyle::Normal
     };
-    match FontDesc::new(FontFamily::SansSerif, size, style).box_size(text) {
+    match FontDesc::new(FontFamily::Name(FAMILY), size, style).box_size(text) {
         Ok((w, h)) => (w as i32, h as i32),
         Err(_) => (
             (0.6 * size * text.chars().count() as f64) as i32,
@@ -84,21 +89,62 @@ fn axis_coord(scale: Scale, v: f64) -> Option<f64> {
     }
 }
 
+/// Affine map from axis coordinates (value or log10 value) to pixels.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct AxisMap {
+    log: bool,
+    u0: f64,
+    p0: f64,
+    k: f64,
+}
+
+impl AxisMap {
+    fn new(scale: Scale, r: (f64, f64), p0: f64, p1: f64) -> Self {
+        let log = scale == Scale::Log10;
+        let (u0, u1) = if log { (r.0.log10(), r.1.log10()) } else { r };
+        AxisMap {
+            log,
+            u0,
+            p0,
+            k: (p1 - p0) / (u1 - u0),
+        }
+    }
+    /// Pixel of `v`, `None` if not drawable (non-finite, or `<= 0` on a log axis).
+    #[inline]
+    pub(crate) fn px(&self, v: f64) -> Option<f64> {
+        if !v.is_finite() || (self.log && v <= 0.0) {
+            return None;
+        }
+        let u = if self.log { v.log10() } else { v };
+        Some(self.p0 + (u - self.u0) * self.k)
+    }
+}
+
 impl Frame {
+    pub(crate) fn x_map(&self) -> AxisMap {
+        AxisMap::new(
+            self.x_scale,
+            self.x_range,
+            self.left as f64,
+            self.right as f64,
+        )
+    }
+    pub(crate) fn y_map(&self) -> AxisMap {
+        AxisMap::new(
+            self.y_scale,
+            self.y_range,
+            self.bottom as f64,
+            self.top as f64,
+        )
+    }
     /// Pixel x of data value `x` (`None` if not drawable on this axis, e.g. `x <= 0` on log).
     /// Values outside the range map outside the plot area.
     pub fn x_px(&self, x: f64) -> Option<f64> {
-        let u = axis_coord(self.x_scale, x)?;
-        let u0 = axis_coord(self.x_scale, self.x_range.0)?;
-        let u1 = axis_coord(self.x_scale, self.x_range.1)?;
-        Some(self.left as f64 + (u - u0) / (u1 - u0) * (self.right - self.left) as f64)
+        self.x_map().px(x)
     }
     /// Pixel y of data value `y` (pixels grow downwards).
     pub fn y_px(&self, y: f64) -> Option<f64> {
-        let u = axis_coord(self.y_scale, y)?;
-        let u0 = axis_coord(self.y_scale, self.y_range.0)?;
-        let u1 = axis_coord(self.y_scale, self.y_range.1)?;
-        Some(self.bottom as f64 - (u - u0) / (u1 - u0) * (self.bottom - self.top) as f64)
+        self.y_map().px(y)
     }
     /// Pixel position of `(x, y)`.
     pub fn to_pixel(&self, x: f64, y: f64) -> Option<(f64, f64)> {
@@ -244,11 +290,11 @@ pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
             if v.abs() < step * 1e-9 {
                 v = 0.0;
             }
-            let label = if v == 0.0 {
-                "0".to_string()
-            } else if plain {
+            let label = if plain {
                 let dec = (-step_exp).max(0) as usize;
                 minus(format!("{v:.dec$}"))
+            } else if v == 0.0 {
+                "0".to_string()
             } else {
                 let e = (v.abs().log10() + 1e-9).floor() as i32;
                 let dm = (e - step_exp).max(0) as usize;
@@ -695,7 +741,7 @@ mod tests {
     fn tick_labels() {
         let t = linear_ticks((-0.04, 1.04), 800.0, 95.0);
         let labels: Vec<_> = t.iter().filter_map(|t| t.label.clone()).collect();
-        assert_eq!(labels[..2], ["0", "0.2"]);
+        assert_eq!(labels[..2], ["0.0", "0.2"]);
         let t = log_ticks((1e-6, 1e2), 800.0, 95.0);
         assert!(t.iter().any(|t| t.label.as_deref() == Some("10⁻⁶")));
         let t = log_ticks((1e-2, 1e2), 800.0, 95.0);

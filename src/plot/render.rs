@@ -45,7 +45,7 @@ fn font(size: f64, bold: bool) -> FontDesc<'static> {
     } else {
         FontStyle::Normal
     };
-    FontDesc::new(FontFamily::SansSerif, size, st)
+    FontDesc::new(FontFamily::Name(layout::FAMILY), size, st)
 }
 
 fn text_style(size: f64, bold: bool, c: Color, h: HPos, v: VPos) -> TextStyle<'static> {
@@ -274,32 +274,61 @@ fn item_colors(p: &Panel) -> Vec<Color> {
         .collect()
 }
 
-/// Map a series' points to pixels and reduce long lines by per-column min/max.
+/// Map a series' points to pixels and, for lines longer than 4x the plot width, keep per
+/// run of points in one pixel column the first, min, max and last (streaming M4, the same
+/// rule as [`geom::decimate_minmax`]). Non-drawable points break the line.
 fn line_polylines(f: &Frame, xs: &[f64], ys: &[f64]) -> Vec<Vec<P>> {
     let n = xs.len().min(ys.len());
-    let px: Vec<Option<P>> = (0..n).map(|i| f.to_pixel(xs[i], ys[i])).collect();
-    let width = (f.right - f.left) as usize;
-    let keep: Vec<usize> = if n > 4 * width {
-        geom::decimate_by(
-            n,
-            |i| px[i].map(|p| p.0.floor().clamp(-1e15, 1e15) as i64),
-            |i| px[i].map_or(0.0, |p| p.1),
-        )
-    } else {
-        (0..n).collect()
-    };
+    let (mx, my) = (f.x_map(), f.y_map());
+    let decimate = n > 4 * (f.right - f.left) as usize;
     let mut out = Vec::new();
     let mut cur: Vec<P> = Vec::new();
-    for i in keep {
-        match px[i] {
-            Some(p) => cur.push(p),
-            None => {
-                if !cur.is_empty() {
-                    out.push(std::mem::take(&mut cur));
+    // Current run: column, and (index, point) of first, min y, max y, last.
+    let mut run: Option<(f64, [(usize, P); 4])> = None;
+    let flush = |run: &mut Option<(f64, [(usize, P); 4])>, cur: &mut Vec<P>| {
+        if let Some((_, mut k)) = run.take() {
+            k.sort_unstable_by_key(|e| e.0);
+            for (j, e) in k.iter().enumerate() {
+                if j == 0 || k[j - 1].0 != e.0 {
+                    cur.push(e.1);
                 }
             }
         }
+    };
+    for i in 0..n {
+        let p = match (mx.px(xs[i]), my.px(ys[i])) {
+            (Some(x), Some(y)) => (x, y),
+            _ => {
+                flush(&mut run, &mut cur);
+                if !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+                continue;
+            }
+        };
+        if !decimate {
+            cur.push(p);
+            continue;
+        }
+        let col = p.0.floor();
+        match run.as_mut() {
+            Some((c, k)) if *c == col => {
+                // k = [first, min y, max y, last]; pixel y is inverted, min/max symmetric.
+                if p.1 < k[1].1 .1 {
+                    k[1] = (i, p);
+                }
+                if p.1 > k[2].1 .1 {
+                    k[2] = (i, p);
+                }
+                k[3] = (i, p);
+            }
+            _ => {
+                flush(&mut run, &mut cur);
+                run = Some((col, [(i, p); 4]));
+            }
+        }
     }
+    flush(&mut run, &mut cur);
     if !cur.is_empty() {
         out.push(cur);
     }
@@ -310,7 +339,8 @@ fn line_polylines(f: &Frame, xs: &[f64], ys: &[f64]) -> Vec<Vec<P>> {
 fn band_polygons(f: &Frame, xs: &[f64], lo: &[f64], hi: &[f64]) -> Vec<Vec<P>> {
     // On a log axis a non-positive lower bound means "down to the bottom": map it below.
     let below = f.bottom as f64 + 4.0;
-    let ypx = |v: f64| match f.y_px(v) {
+    let (mx, my) = (f.x_map(), f.y_map());
+    let ypx = |v: f64| match my.px(v) {
         Some(y) => Some(y),
         None if f.y_scale == Scale::Log10 && v.is_finite() && v <= 0.0 => Some(below),
         None => None,
@@ -329,7 +359,7 @@ fn band_polygons(f: &Frame, xs: &[f64], lo: &[f64], hi: &[f64]) -> Vec<Vec<P>> {
         run.clear();
     };
     for i in 0..xs.len() {
-        let p = match (f.x_px(xs[i]), ypx(hi[i]), ypx(lo[i])) {
+        let p = match (mx.px(xs[i]), ypx(hi[i]), ypx(lo[i])) {
             (Some(x), Some(t), Some(b)) => Some((x, t.min(b), t.max(b))),
             _ => None,
         };
@@ -445,8 +475,10 @@ fn draw_panel<DB: DrawingBackend>(
                         let r = 1 + s.style.width.max(1);
                         let st = shape(c, 1).filled();
                         let mut seen = HashSet::new();
+                        let (mx, my) = (f.x_map(), f.y_map());
                         for (&x, &y) in s.xs.iter().zip(&s.ys) {
-                            if let Some(q) = f.to_pixel(x, y) {
+                            if let (Some(qx), Some(qy)) = (mx.px(x), my.px(y)) {
+                                let q = (qx, qy);
                                 if rect.contains(q) {
                                     let ip = (q.0.round() as i32, q.1.round() as i32);
                                     if seen.insert(ip) {
