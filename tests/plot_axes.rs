@@ -183,3 +183,34 @@ fn errors_not_panics() {
     assert_eq!(f.y_range, (-1.0, 1.0));
     assert_eq!(f.x_scale, Scale::Log10);
 }
+
+#[test]
+fn stacked_panels_share_the_plot_edges() {
+    let f: Vec<f64> = (0..500)
+        .map(|i| 10f64.powf(-4.0 + 6.0 * i as f64 / 499.0))
+        .collect();
+    let ph: Vec<f64> = f.iter().map(|f| -90.0 - 10.0 * f.log10()).collect();
+    let fig = Figure::new("Bode")
+        .heights(&[2.0, 1.0])
+        .panel(Panel::loglog("", "|L|").series(Series::line("|L|", &f, &f)))
+        .panel(
+            Panel::semilogx("Frequency [Hz]", "Phase [deg]").series(Series::line("arg L", &f, &ph)),
+        );
+    let fr = fig.frames().unwrap();
+    assert_eq!(fr[0].left, fr[1].left);
+    assert_eq!(fr[0].right, fr[1].right);
+    // Row heights follow the 2:1 weights (cells, within rounding).
+    let h0 = fr[0].cell.3 - fr[0].cell.1;
+    let h1 = fr[1].cell.3 - fr[1].cell.1;
+    assert!((h0 - 2 * h1).abs() <= 2, "{h0} vs {h1}");
+    // Too many panels for the height is an error, not a garbled figure.
+    let mut crowded = Figure::new("crowded").size(400, 300);
+    for _ in 0..12 {
+        crowded =
+            crowded.panel(Panel::linear("x", "y").series(Series::line("", [0.0, 1.0], [0.0, 1.0])));
+    }
+    assert!(matches!(
+        crowded.to_svg_string(),
+        Err(armlock::Error::Input { .. })
+    ));
+}

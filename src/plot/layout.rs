@@ -666,8 +666,8 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
                 )
             })
         };
-        let mut xr = range(false)?;
-        let mut yr = range(true)?;
+        let xr = range(false)?;
+        let yr = range(true)?;
         let (cx0, cy0, cx1, cy1) = cell;
         let top = cy0
             + if p.title.is_some() {
@@ -675,9 +675,10 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
             } else {
                 12
             };
-        // Provisional ticks to measure the y tick labels for the left margin.
-        let prov_h = ((cy1 - top) as f64 - 70.0).max(40.0);
-        let yt = ticks_for(p.y.scale, yr, prov_h, 50.0);
+        let bottom = cy1 - (TICK_LEN + 4 + TICK_PX as i32 + 8 + LABEL_PX as i32 + 10);
+        // The y ticks at the final height (before any equal-aspect widening) set the width of
+        // the tick labels and so the left margin.
+        let yt = ticks_for(p.y.scale, yr, (bottom - top).max(1) as f64, 50.0);
         let ylab_w = yt
             .iter()
             .filter_map(|t| t.label.as_deref())
@@ -685,40 +686,56 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
             .max()
             .unwrap_or(0);
         let left = cx0 + 12 + LABEL_PX as i32 + 10 + ylab_w + TICK_LEN + 4;
-        let bottom = cy1 - (TICK_LEN + 4 + TICK_PX as i32 + 8 + LABEL_PX as i32 + 10);
-        let right = cx1 - 28;
-        if right - left < 40 || bottom - top < 30 {
-            return Err(Error::input(
-                o,
-                format!(
-                    "the plot area is only {} x {} px: make the figure larger or use fewer panels",
-                    right - left,
-                    bottom - top
-                ),
-            ));
-        }
-        let (wpx, hpx) = ((right - left) as f64, (bottom - top) as f64);
-        if p.equal_aspect && p.x.scale == Scale::Linear && p.y.scale == Scale::Linear {
-            (xr, yr) = equal_aspect(
-                (xr, p.x.range.is_some()),
-                (yr, p.y.range.is_some()),
-                wpx,
-                hpx,
-            );
-        }
         out.push(Frame {
             left,
             top,
-            right,
+            right: cx1 - 28,
             bottom,
             cell,
             x_scale: p.x.scale,
             y_scale: p.y.scale,
             x_range: xr,
             y_range: yr,
-            x_ticks: ticks_for(p.x.scale, xr, wpx, 95.0),
-            y_ticks: ticks_for(p.y.scale, yr, hpx, 50.0),
+            x_ticks: Vec::new(),
+            y_ticks: Vec::new(),
         });
+    }
+    // Panels whose cells start in the same column share the left edge of the plot area, so
+    // that stacked panels (Bode magnitude over phase) have aligned x axes.
+    let lefts: Vec<i32> = out
+        .iter()
+        .map(|f| {
+            out.iter()
+                .filter(|g| g.cell.0 == f.cell.0)
+                .map(|g| g.left)
+                .max()
+                .unwrap_or(f.left)
+        })
+        .collect();
+    for (k, (f, left)) in out.iter_mut().zip(lefts).enumerate() {
+        let p = &fig.panels[k].0;
+        f.left = left;
+        if f.right - f.left < 40 || f.bottom - f.top < 30 {
+            return Err(Error::input(
+                panel_origin(fig, k, p),
+                format!(
+                    "the plot area is only {} x {} px: make the figure larger or use fewer panels",
+                    f.right - f.left,
+                    f.bottom - f.top
+                ),
+            ));
+        }
+        let (wpx, hpx) = ((f.right - f.left) as f64, (f.bottom - f.top) as f64);
+        if p.equal_aspect && p.x.scale == Scale::Linear && p.y.scale == Scale::Linear {
+            (f.x_range, f.y_range) = equal_aspect(
+                (f.x_range, p.x.range.is_some()),
+                (f.y_range, p.y.range.is_some()),
+                wpx,
+                hpx,
+            );
+        }
+        f.x_ticks = ticks_for(p.x.scale, f.x_range, wpx, 95.0);
+        f.y_ticks = ticks_for(p.y.scale, f.y_range, hpx, 50.0);
     }
     Ok(out)
 }
