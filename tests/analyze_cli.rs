@@ -26,6 +26,12 @@ fn grace_fo_writes_outputs_and_says_stable() {
         "summary.json",
         "budget.csv",
         "response_econ.csv",
+        "bode.svg",
+        "bode.png",
+        "nyquist.svg",
+        "nyquist.png",
+        "budget.svg",
+        "budget.png",
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }

@@ -3,6 +3,7 @@
 use anyhow::Context;
 use armlock::design::Design;
 use armlock::response::analysis::{analyze_design, delayed_loop, econ_loop};
+use armlock::response::figures::{bode_figure, budget_figure, nyquist_figure};
 use armlock::response::{db, frequency_grid, DesignAnalysis, Loop, LoopReport, MarginSettings};
 use armlock::Error;
 use std::fmt::Write as _;
@@ -31,10 +32,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let lp = delayed_loop(&design);
     let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
     write_file(&args.out.join("response.csv"), &response_csv(&lp, &grid))?;
-    if let Some(le) = econ_loop(&design) {
-        let g = frequency_grid(&settings.grid, &[]);
-        write_file(&args.out.join("response_econ.csv"), &response_csv(&le, &g))?;
+    let econ = econ_loop(&design);
+    let econ_grid = frequency_grid(&settings.grid, &[]);
+    if let Some(le) = &econ {
+        write_file(
+            &args.out.join("response_econ.csv"),
+            &response_csv(le, &econ_grid),
+        )?;
     }
+    let name = &design.name;
+    bode_figure(
+        &lp,
+        &grid,
+        econ.as_ref().map(|le| (le, econ_grid.as_slice())),
+        &format!("{name}: open and closed loop (exact delay)"),
+    )
+    .save(&args.out, "bode")?;
+    nyquist_figure(&lp, &grid, &format!("{name}: Nyquist locus of L = G T_arm"))
+        .save(&args.out, "nyquist")?;
+    budget_figure(
+        &a.budget,
+        &format!("{name}: noise budget of the locked master laser"),
+    )
+    .save(&args.out, "budget")?;
     write_file(&args.out.join("budget.csv"), &budget_csv(&a))?;
     let json = serde_json::to_string_pretty(&a).context("serialising summary.json")?;
     write_file(&args.out.join("summary.json"), &json)?;

@@ -13,6 +13,7 @@
 //! - [`poles`]: right-half-plane closed-loop poles of an unstable loop;
 //! - [`pulling`]: the Doppler pulling estimate (paper eq. 3) from a PSD or a series;
 //! - [`budget`]: the noise budget, each source through its own path;
+//! - [`figures`]: Bode, Nyquist and budget figures;
 //! - [`analysis`]: all of it for a design (what `armlock analyze` shows).
 //!
 //! Sign convention (MODEL.md section 2): a phasemeter reads `local - incoming + shot`, the
@@ -32,6 +33,7 @@
 
 pub mod analysis;
 pub mod budget;
+pub mod figures;
 pub mod grid;
 pub mod margins;
 pub mod nyquist;

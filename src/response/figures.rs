@@ -1,0 +1,146 @@
+//! The analysis figures (drawn with [`crate::plot`]): Bode, Nyquist (with a zoom) and the
+//! noise budget.
+
+use super::budget::NoiseBudget;
+use super::{db, Loop};
+use crate::plot::{Axis, Color, Figure, Legend, Marker, Panel, Series, Style};
+
+/// Bode plot: `|L|` and `|1/(1+L)|` in dB over log frequency, and their phases in degrees;
+/// `econ` adds the economized open loop (dashed) on its own grid.
+pub fn bode_figure(lp: &Loop, grid: &[f64], econ: Option<(&Loop, &[f64])>, title: &str) -> Figure {
+    let pts = lp.bode(grid);
+    let l_db: Vec<f64> = pts.iter().map(|p| db(p.l.norm())).collect();
+    let cl_db: Vec<f64> = pts.iter().map(|p| db(p.closed.norm())).collect();
+    let l_deg: Vec<f64> = pts.iter().map(|p| p.l.arg().to_degrees()).collect();
+    let cl_deg: Vec<f64> = pts.iter().map(|p| p.closed.arg().to_degrees()).collect();
+    let mut mag = Panel::new(
+        Axis::log("Frequency [Hz]"),
+        Axis::linear("Magnitude [dB]").range(-120.0, 80.0),
+    )
+    .series(Series::line("open loop L = G T_arm", grid, &l_db).color(Color::BLUE))
+    .series(Series::line("closed loop 1/(1+L)", grid, &cl_db).color(Color::VERMILLION))
+    .hline(0.0, Style::new().dashed().color(Color::GREY), "")
+    .legend(Legend::TopRight);
+    let mut phase = Panel::new(
+        Axis::log("Frequency [Hz]"),
+        Axis::linear("Phase [deg]").range(-180.0, 180.0),
+    )
+    .series(Series::points("arg L", grid, &l_deg).color(Color::BLUE))
+    .series(Series::points("arg 1/(1+L)", grid, &cl_deg).color(Color::VERMILLION))
+    .legend(Legend::Hidden);
+    if let Some((le, g)) = econ {
+        let e: Vec<f64> = g.iter().map(|&f| db(le.open_loop(f).norm())).collect();
+        let ep: Vec<f64> = g
+            .iter()
+            .map(|&f| le.open_loop(f).arg().to_degrees())
+            .collect();
+        mag = mag.series(
+            Series::line("economized L", g, &e)
+                .color(Color::GREEN)
+                .dashed(),
+        );
+        phase = phase.series(Series::points("economized arg L", g, &ep).color(Color::GREEN));
+    }
+    Figure::new(title)
+        .size(1000, 750)
+        .heights(&[1.4, 1.0])
+        .panel(mag)
+        .panel(phase)
+}
+
+/// Nyquist plot: the locus of `L` (positive frequencies solid, negative dashed), the unit
+/// circle around -1 (inside it `|1/(1+L)| > 1`: noise enhancement), and a zoom of the
+/// low-gain region around the origin and -1 (cf. the paper's Figure 2).
+pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
+    let l: Vec<_> = grid.iter().map(|&f| lp.open_loop(f)).collect();
+    let clip = |r: f64| -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut re = Vec::with_capacity(l.len());
+        let mut im = Vec::with_capacity(l.len());
+        let mut imn = Vec::with_capacity(l.len());
+        for z in &l {
+            if z.norm() <= r {
+                re.push(z.re);
+                im.push(z.im);
+                imn.push(-z.im);
+            } else {
+                re.push(f64::NAN);
+                im.push(f64::NAN);
+                imn.push(f64::NAN);
+            }
+        }
+        (re, im, imn)
+    };
+    let panel = |r: f64, x: (f64, f64), y: (f64, f64), sub: &str| {
+        let (re, im, imn) = clip(r);
+        Panel::new(
+            Axis::linear("Re L").range(x.0, x.1),
+            Axis::linear("Im L").range(y.0, y.1),
+        )
+        .title(sub)
+        .equal_aspect()
+        .series(Series::line("L(i 2 pi f), f > 0", &re, &im).color(Color::BLUE))
+        .series(
+            Series::line("f < 0", &re, &imn)
+                .color(Color::SKY_BLUE)
+                .dashed(),
+        )
+        .circle(
+            -1.0,
+            0.0,
+            1.0,
+            Style::new().color(Color::RED),
+            "|1+L| = 1 (noise enhancement inside)",
+        )
+        .marker(
+            -1.0,
+            0.0,
+            Marker::Cross,
+            Style::new().color(Color::RED),
+            "-1",
+        )
+        .legend(if r > 10.0 {
+            Legend::TopRight
+        } else {
+            Legend::Hidden
+        })
+    };
+    Figure::new(title)
+        .size(1400, 700)
+        .grid(1, 2)
+        .panel(panel(30.0, (-12.0, 12.0), (-12.0, 12.0), "|L| <= 30"))
+        .panel(panel(
+            5.0,
+            (-2.5, 1.5),
+            (-2.0, 2.0),
+            "zoom: low gain, around -1 and 0",
+        ))
+}
+
+/// The noise budget, log-log in Hz/sqrt(Hz).
+pub fn budget_figure(b: &NoiseBudget, title: &str) -> Figure {
+    let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/sqrt(Hz)]")
+        .series(Series::line("free-running laser", &b.f, &b.free_running).color(Color::GREY))
+        .series(Series::line("master laser |1/(1+L)|", &b.f, &b.master_laser).color(Color::BLUE))
+        .series(
+            Series::line(
+                "repeater residual |G/(1+L)|/(1+G_r A)",
+                &b.f,
+                &b.repeater_residual,
+            )
+            .color(Color::VERMILLION),
+        )
+        .series(Series::line("master shot |G/(1+L)|", &b.f, &b.master_shot).color(Color::GREEN))
+        .series(
+            Series::line("repeater shot", &b.f, &b.repeater_shot)
+                .color(Color::ORANGE)
+                .dashed(),
+        );
+    if !b.doppler.is_empty() {
+        p = p.series(Series::line("Doppler pulling", &b.f, &b.doppler).color(Color::PURPLE));
+    }
+    p = p
+        .series(Series::line("total (RSS)", &b.f, &b.total).color(Color::BLACK))
+        .y_range(1e-6, 1e10)
+        .legend(Legend::BottomLeft);
+    Figure::new(title).size(1000, 700).panel(p)
+}
