@@ -81,3 +81,48 @@ fn table2_is_unstable_with_lower_ugf_near_1p5_mhz() {
     assert_eq!(v.encirclements, 2, "one complex pair of growing poles");
     assert!((v.winding_raw + 2.0).abs() < 1e-6);
 }
+
+#[test]
+fn design_presets_match_table2_typed_in_by_hand() {
+    use armlock::design::Design;
+    for (name, by_hand) in [("grace-fo", grace_fo()), ("table2", table2())] {
+        let d = Design::load(name).unwrap();
+        let g = d.controller_lti();
+        let e = d.economized_controller_lti().unwrap();
+        let by_hand_econ = controller(if name == "grace-fo" { 0.7 } else { 0.07 }, false);
+        for i in 0..200 {
+            let f = 10f64.powf(-5.0 + i as f64 * 0.05);
+            let (a, b) = (g.eval_hz(f), by_hand.eval_hz(f));
+            assert!((a - b).norm() / b.norm() < 1e-12, "{name} at {f}");
+            let (a, b) = (e.eval_hz(f), by_hand_econ.eval_hz(f));
+            assert!((a - b).norm() / b.norm() < 1e-12, "{name} econ at {f}");
+        }
+        assert_eq!(d.link.tau_s, TAU);
+    }
+}
+
+#[test]
+fn economized_loop_crossings_and_stage3_effect() {
+    use armlock::response::{analysis::econ_loop, Arm};
+    let d = armlock::design::Design::load("grace-fo").unwrap();
+    let le = econ_loop(&d).unwrap();
+    assert!(matches!(le.arm, Arm::Rational(_)));
+    let m = stability_margins(&le, &MarginSettings::default());
+    assert_eq!(m.crossings.len(), 2);
+    // MODEL.md: the economized loop's crossings are near 30 mHz and 240 Hz.
+    within(m.crossings[0].f, 0.027, 0.033, "econ lower UGF");
+    within(m.crossings[1].f, 220.0, 260.0, "econ upper UGF");
+    let v = nyquist(&le, &frequency_grid(&MarginSettings::default().grid, &[])).unwrap();
+    assert!(v.stable);
+    // Dropping stage 3 changes the controller by up to about 0.7 dB and 14 deg below 10 Hz.
+    let (g, e) = (grace_fo(), controller(0.7, false));
+    let (mut max_db, mut max_deg) = (0.0f64, 0.0f64);
+    for i in 0..=700 {
+        let f = 10f64.powf(-6.0 + i as f64 * 0.01);
+        let r = e.eval_hz(f) / g.eval_hz(f);
+        max_db = max_db.max((20.0 * r.norm().log10()).abs());
+        max_deg = max_deg.max(r.arg().to_degrees().abs());
+    }
+    within(max_db, 0.6, 0.8, "max |dB| change below 10 Hz");
+    within(max_deg, 12.0, 16.0, "max phase change below 10 Hz");
+}
