@@ -41,7 +41,7 @@ fn grace_fo_writes_outputs_and_says_stable() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
     assert_eq!(json["design"], "grace-fo");
-    assert_eq!(json["delayed"]["nyquist"]["Ok"]["stable"], true);
+    assert_eq!(json["delayed"]["nyquist"]["stable"], true);
     assert!(json["econ"]["margins"]["lower_ugf"]["f"].as_f64().unwrap() > 0.0);
     assert!(json["version"].is_string());
 }
@@ -56,8 +56,8 @@ fn table2_json_says_unstable_with_a_growing_pair() {
         .unwrap();
     assert!(out.status.success());
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(json["delayed"]["nyquist"]["Ok"]["stable"], false);
-    assert_eq!(json["delayed"]["nyquist"]["Ok"]["encirclements"], 2);
+    assert_eq!(json["delayed"]["nyquist"]["stable"], false);
+    assert_eq!(json["delayed"]["nyquist"]["encirclements"], 2);
     assert_eq!(
         json["delayed"]["growing_poles"]["poles"]
             .as_array()
@@ -96,4 +96,17 @@ fn bad_input_exits_2_with_a_message() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.toml"), "{err}");
     assert!(!err.contains("panicked"));
+
+    for bad_grid in [["--f-min", "0"], ["--f-max", "nan"], ["--per-decade", "0"]] {
+        let out = armlock()
+            .arg("analyze")
+            .args(bad_grid)
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad_grid:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(bad_grid[0]), "{err}");
+    }
 }

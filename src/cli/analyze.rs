@@ -21,11 +21,45 @@ pub struct Args {
     /// Print summary.json to stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Lowest frequency of the analysis grid (Hz).
+    #[arg(long, default_value_t = 1e-5)]
+    pub f_min: f64,
+    /// Highest frequency of the analysis grid (Hz).
+    #[arg(long, default_value_t = 1e5)]
+    pub f_max: f64,
+    /// Points per decade of the base log grid.
+    #[arg(long, default_value_t = 200)]
+    pub per_decade: usize,
+}
+
+/// The analysis settings from the command line, validated.
+fn settings(args: &Args) -> Result<MarginSettings, Error> {
+    let mut s = MarginSettings::default();
+    let ok = |x: f64| x.is_finite() && x > 0.0;
+    if !ok(args.f_min) || !ok(args.f_max) || args.f_min >= args.f_max {
+        return Err(Error::input(
+            "--f-min/--f-max",
+            format!(
+                "need finite 0 < f_min < f_max, got f_min = {}, f_max = {}",
+                args.f_min, args.f_max
+            ),
+        ));
+    }
+    if !(1..=10_000).contains(&args.per_decade) {
+        return Err(Error::input(
+            "--per-decade",
+            format!("need 1..=10000 points per decade, got {}", args.per_decade),
+        ));
+    }
+    s.grid.f_min = args.f_min;
+    s.grid.f_max = args.f_max;
+    s.grid.points_per_decade = args.per_decade;
+    Ok(s)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = Design::load(&args.design)?;
-    let settings = MarginSettings::default();
+    let settings = settings(&args)?;
     let a = analyze_design(&design, &settings);
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
 
@@ -134,9 +168,12 @@ fn hz(f: f64) -> String {
 
 fn verdict_line(r: &LoopReport) -> String {
     match &r.nyquist {
-        Err(e) => format!("STABILITY NOT DECIDED ({e})"),
-        Ok(v) if v.stable => "STABLE (Nyquist: 0 encirclements of -1)".to_string(),
-        Ok(v) => {
+        None => format!(
+            "STABILITY NOT DECIDED ({})",
+            r.nyquist_refused.as_deref().unwrap_or("Nyquist refused")
+        ),
+        Some(v) if v.stable => "STABLE (Nyquist: 0 encirclements of -1)".to_string(),
+        Some(v) => {
             let mut poles = Vec::new();
             for p in r.growing_poles.poles.iter().filter(|p| p.im >= 0.0) {
                 poles.push(format!(
@@ -219,6 +256,19 @@ fn loop_section(out: &mut String, r: &LoopReport) {
         "unity-gain crossings",
         format!("{} ({} in pairs around nulls)", m.crossings.len(), paired),
     );
+    for c in &m.crossings {
+        let _ = writeln!(
+            out,
+            "    {:>8} {:<12} arg L {:+8.2} deg  PM {:6.2} deg  delay margin {:.3e} s{}",
+            if c.rising { "rising" } else { "falling" },
+            hz(c.f),
+            c.arg_l_deg,
+            c.phase_margin_deg,
+            c.delay_margin_s,
+            c.around_null
+                .map_or(String::new(), |n| format!("  (pair around null {})", hz(n)))
+        );
+    }
     if let Some(c) = m.min_phase_margin {
         row(
             out,

@@ -23,8 +23,10 @@ pub struct LoopReport {
     pub description: String,
     /// Figures of merit.
     pub margins: Margins,
-    /// The Nyquist verdict, or why it was refused.
-    pub nyquist: Result<NyquistVerdict, String>,
+    /// The Nyquist verdict (`None` if refused, see `nyquist_refused`).
+    pub nyquist: Option<NyquistVerdict>,
+    /// Why the Nyquist verdict was refused (open-loop RHP poles, improper loop), if it was.
+    pub nyquist_refused: Option<String>,
     /// Right-half-plane closed-loop poles (searched always; non-empty only if unstable).
     pub growing_poles: PoleSearch,
     /// Whether the Nyquist count equals the number of right-half-plane poles found.
@@ -34,7 +36,7 @@ pub struct LoopReport {
 impl LoopReport {
     /// `Some(true)` if stable by Nyquist, `Some(false)` if not, `None` if refused.
     pub fn stable(&self) -> Option<bool> {
-        self.nyquist.as_ref().ok().map(|v| v.stable)
+        self.nyquist.as_ref().map(|v| v.stable)
     }
 }
 
@@ -48,17 +50,20 @@ pub fn analyze_loop(
     let nulls = lp.nulls(settings.grid.f_max);
     let grid = frequency_grid(&settings.grid, &nulls);
     let margins = margins_on_grid(lp, settings, &grid, &nulls);
-    let nyq = nyquist(lp, &grid).map_err(|e| e.to_string());
+    let (nyq, refused) = match nyquist(lp, &grid) {
+        Ok(v) => (Some(v), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
     let poles = growing_poles(lp, PADE_ORDER);
     let matches = nyq
         .as_ref()
-        .ok()
         .map(|v| v.encirclements >= 0 && v.encirclements as usize == poles.count());
     LoopReport {
         name: name.to_string(),
         description: description.to_string(),
         margins,
         nyquist: nyq,
+        nyquist_refused: refused,
         growing_poles: poles,
         nyquist_matches_poles: matches,
     }
