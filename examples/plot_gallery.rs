@@ -33,9 +33,12 @@ fn main() -> armlock::Result<()> {
                 .hline(1.0, Style::new().dashed().color(Color::GREY), "unity"),
         )
         .panel(
-            Panel::semilogx("Frequency [Hz]", "Phase [deg]")
-                .series(Series::line("arg L", &f, &ph))
-                .legend(Legend::Hidden),
+            Panel::new(
+                Axis::log("Frequency [Hz]"),
+                Axis::linear("Phase [deg]").step(90.0),
+            )
+            .series(Series::line("arg L", &f, &ph))
+            .legend(Legend::Hidden),
         );
     bode.save(&dir, "bode")?;
 
@@ -88,7 +91,38 @@ fn main() -> armlock::Result<()> {
     );
     asd.save(&dir, "asd")?;
 
-    // 4. Long time series with a residual panel below.
+    // 4. Noise budget: many traces, legend outside.
+    let mut nb = Panel::loglog("Frequency [Hz]", "ASD [Hz/√Hz]").legend(Legend::Outside);
+    let names = [
+        "laser",
+        "clock",
+        "USO",
+        "shot noise",
+        "spacecraft",
+        "Doppler error",
+        "ADC",
+        "total",
+    ];
+    let mut total = vec![0.0; f.len()];
+    for (k, name) in names.iter().enumerate().take(7) {
+        let a: Vec<f64> = f
+            .iter()
+            .map(|f| 10f64.powi(k as i32 - 3) * f.powf(k as f64 * 0.3 - 1.0))
+            .collect();
+        for (t, a) in total.iter_mut().zip(&a) {
+            *t += a * a;
+        }
+        nb = nb.series(Series::line(*name, &f, &a));
+    }
+    let total: Vec<f64> = total.iter().map(|v| v.sqrt()).collect();
+    nb = nb.series(
+        Series::line(names[7], &f, &total)
+            .width(3)
+            .color(Color::BLACK),
+    );
+    Figure::new("Noise budget").panel(nb).save(&dir, "budget")?;
+
+    // 5. Long time series with a residual panel below.
     let n = 1_000_000;
     let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
     let y: Vec<f64> = t

@@ -214,3 +214,42 @@ fn stacked_panels_share_the_plot_edges() {
         Err(armlock::Error::Input { .. })
     ));
 }
+
+#[test]
+fn explicit_tick_step_and_outside_legend() {
+    let x = [1e-3, 1e1];
+    let y = [-170.0, 170.0];
+    let panel = Panel::new(
+        Axis::log("f [Hz]"),
+        Axis::linear("phase [deg]").range(-180.0, 180.0).step(90.0),
+    )
+    .series(Series::line("a long legend label for the phase", x, y));
+    let inside = Figure::new("p").panel(panel.clone());
+    let outside = Figure::new("p").panel(panel.legend(armlock::plot::Legend::Outside));
+    let fi = &inside.frames().unwrap()[0];
+    let fo = &outside.frames().unwrap()[0];
+    let vals: Vec<f64> = fi.y_ticks.iter().map(|t| t.value).collect();
+    assert_eq!(vals, [-180.0, -90.0, 0.0, 90.0, 180.0]);
+    let labels: Vec<&str> = fi
+        .y_ticks
+        .iter()
+        .filter_map(|t| t.label.as_deref())
+        .collect();
+    assert_eq!(labels, ["\u{2212}180", "\u{2212}90", "0", "90", "180"]);
+    // The outside legend takes room from the plot area, to the right.
+    assert!(fo.right < fi.right - 100, "{} vs {}", fo.right, fi.right);
+    assert_eq!(fo.left, fi.left);
+    let svg = outside.to_svg_string().unwrap();
+    let label_x: i32 = svg
+        .split("<text")
+        .find(|t| t.contains("a long legend label"))
+        .and_then(|t| t.split("x=\"").nth(1))
+        .and_then(|t| t.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    assert!(
+        label_x > fo.right,
+        "legend text at x = {label_x}, plot ends at {}",
+        fo.right
+    );
+}

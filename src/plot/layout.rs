@@ -4,7 +4,7 @@ use std::sync::OnceLock;
 
 use plotters::style::{FontDesc, FontFamily, FontStyle};
 
-use super::{Cell, Figure, Item, Panel, Scale, SeriesKind};
+use super::{Axis, Cell, Figure, Item, Legend, Panel, Scale, SeriesKind};
 use crate::{Error, Result};
 
 /// Font sizes in px (SVG font-size is these / 1.24, plotters' convention).
@@ -261,21 +261,30 @@ fn superscript(e: i32) -> String {
 
 /// Ticks of a linear axis over `r` drawn `len` px long, about one per `spacing` px.
 pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
+    linear_ticks_step(r, auto_step(r, len, spacing))
+}
+
+/// A 1-2-5 step giving about one tick per `spacing` px.
+fn auto_step(r: (f64, f64), len: f64, spacing: f64) -> f64 {
     let (lo, hi) = r;
     let n = (len / spacing).max(2.0);
     let raw = (hi - lo) / n;
     let mag = pow10(raw.log10().floor() as i32);
     let nrm = raw / mag;
-    let step = mag
-        * if nrm <= 1.0 {
-            1.0
-        } else if nrm <= 2.0 {
-            2.0
-        } else if nrm <= 5.0 {
-            5.0
-        } else {
-            10.0
-        };
+    mag * if nrm <= 1.0 {
+        1.0
+    } else if nrm <= 2.0 {
+        2.0
+    } else if nrm <= 5.0 {
+        5.0
+    } else {
+        10.0
+    }
+}
+
+/// Ticks at the multiples of `step` inside `r`.
+fn linear_ticks_step(r: (f64, f64), step: f64) -> Vec<Tick> {
+    let (lo, hi) = r;
     if !(step.is_finite() && step > 0.0) {
         return Vec::new();
     }
@@ -382,11 +391,45 @@ pub(crate) fn log_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
     ticks
 }
 
-fn ticks_for(scale: Scale, r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
-    match scale {
-        Scale::Linear => linear_ticks(r, len, spacing),
-        Scale::Log10 => log_ticks(r, len, spacing),
+fn ticks_for(ax: &Axis, r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
+    match (ax.scale, ax.step) {
+        (Scale::Linear, Some(s)) if s > 0.0 && s.is_finite() && (r.1 - r.0) / s <= 200.0 => {
+            linear_ticks_step(r, s)
+        }
+        (Scale::Linear, _) => linear_ticks(r, len, spacing),
+        (Scale::Log10, _) => log_ticks(r, len, spacing),
     }
+}
+
+/// Labels of the items that appear in the legend.
+pub(crate) fn legend_labels(p: &Panel) -> Vec<&str> {
+    p.items
+        .iter()
+        .filter_map(|it| match it {
+            Item::Series(s) => Some(s.label.as_str()),
+            Item::HLine { label, .. }
+            | Item::VLine { label, .. }
+            | Item::Circle { label, .. }
+            | Item::Marker { label, .. } => Some(label.as_str()),
+            Item::Text { .. } => None,
+        })
+        .filter(|l| !l.is_empty())
+        .collect()
+}
+
+/// Legend row height, swatch width, and box size for `labels`.
+pub(crate) const LEGEND_ROW: i32 = LEGEND_PX as i32 + 7;
+pub(crate) const LEGEND_SWATCH: i32 = 34;
+pub(crate) fn legend_box(labels: &[&str]) -> (i32, i32) {
+    let text_w = labels
+        .iter()
+        .map(|l| text_size(l, LEGEND_PX, false).0)
+        .max()
+        .unwrap_or(0);
+    (
+        10 + LEGEND_SWATCH + 8 + text_w + 10,
+        8 + LEGEND_ROW * labels.len() as i32 + 2,
+    )
 }
 
 /// Origin string for errors about panel `k` (1-based in messages).
@@ -678,7 +721,7 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
         let bottom = cy1 - (TICK_LEN + 4 + TICK_PX as i32 + 8 + LABEL_PX as i32 + 10);
         // The y ticks at the final height (before any equal-aspect widening) set the width of
         // the tick labels and so the left margin.
-        let yt = ticks_for(p.y.scale, yr, (bottom - top).max(1) as f64, 50.0);
+        let yt = ticks_for(&p.y, yr, (bottom - top).max(1) as f64, 50.0);
         let ylab_w = yt
             .iter()
             .filter_map(|t| t.label.as_deref())
@@ -686,10 +729,16 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
             .max()
             .unwrap_or(0);
         let left = cx0 + 12 + LABEL_PX as i32 + 10 + ylab_w + TICK_LEN + 4;
+        let labels = legend_labels(p);
+        let outside_legend = if p.legend == Legend::Outside && !labels.is_empty() {
+            legend_box(&labels).0 + 4
+        } else {
+            0
+        };
         out.push(Frame {
             left,
             top,
-            right: cx1 - 28,
+            right: cx1 - 28 - outside_legend,
             bottom,
             cell,
             x_scale: p.x.scale,
@@ -734,8 +783,8 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
                 hpx,
             );
         }
-        f.x_ticks = ticks_for(p.x.scale, f.x_range, wpx, 95.0);
-        f.y_ticks = ticks_for(p.y.scale, f.y_range, hpx, 50.0);
+        f.x_ticks = ticks_for(&p.x, f.x_range, wpx, 95.0);
+        f.y_ticks = ticks_for(&p.y, f.y_range, hpx, 50.0);
     }
     Ok(out)
 }

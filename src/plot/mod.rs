@@ -173,6 +173,9 @@ pub struct Axis {
     /// Explicit `(lo, hi)`; `None` = automatic from the data (log axes: whole decades
     /// covering the positive finite values; linear: min..max padded by 4 %).
     pub range: Option<(f64, f64)>,
+    /// Explicit spacing of labelled ticks on a linear axis (e.g. 90 for phase in degrees);
+    /// `None` = automatic 1-2-5 steps. Ignored on log axes.
+    pub step: Option<f64>,
 }
 
 impl Axis {
@@ -182,6 +185,7 @@ impl Axis {
             label: label.into(),
             scale: Scale::Linear,
             range: None,
+            step: None,
         }
     }
     /// A log10 axis with an automatic range.
@@ -190,11 +194,18 @@ impl Axis {
             label: label.into(),
             scale: Scale::Log10,
             range: None,
+            step: None,
         }
     }
     /// Fix the range to `lo..hi` (must be finite, `lo < hi`, and positive on a log axis).
     pub fn range(mut self, lo: f64, hi: f64) -> Self {
         self.range = Some((lo, hi));
+        self
+    }
+    /// Labelled ticks every `step` data units (linear axes; must be positive and give at
+    /// most 200 ticks over the range, else ignored).
+    pub fn step(mut self, step: f64) -> Self {
+        self.step = Some(step);
         self
     }
 }
@@ -315,6 +326,9 @@ pub enum Legend {
     TopLeft,
     BottomRight,
     BottomLeft,
+    /// Outside the plot area, to its right (the plot area shrinks to make room): for
+    /// noise budgets with many traces.
+    Outside,
     /// No legend.
     Hidden,
 }

@@ -698,20 +698,16 @@ fn draw_legend<DB: DrawingBackend>(
     pos: Legend,
     entries: &[(String, Color, Swatch)],
 ) -> DResult {
-    let row_h = layout::LEGEND_PX as i32 + 7;
-    let sample_w = 34;
-    let text_w = entries
-        .iter()
-        .map(|(l, _, _)| layout::text_size(l, layout::LEGEND_PX, false).0)
-        .max()
-        .unwrap_or(0);
-    let w = 10 + sample_w + 8 + text_w + 10;
-    let h = 8 + row_h * entries.len() as i32 + 2;
+    let row_h = layout::LEGEND_ROW;
+    let sample_w = layout::LEGEND_SWATCH;
+    let labels: Vec<&str> = entries.iter().map(|(l, _, _)| l.as_str()).collect();
+    let (w, h) = layout::legend_box(&labels);
     let inset = 8;
     let (x0, y0) = match pos {
         Legend::TopLeft => (f.left + inset, f.top + inset),
         Legend::BottomLeft => (f.left + inset, f.bottom - inset - h),
         Legend::BottomRight => (f.right - inset - w, f.bottom - inset - h),
+        Legend::Outside => (f.right + 12, f.top),
         _ => (f.right - inset - w, f.top + inset),
     };
     let bg = ShapeStyle {
