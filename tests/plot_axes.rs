@@ -253,3 +253,29 @@ fn explicit_tick_step_and_outside_legend() {
         fo.right
     );
 }
+
+#[test]
+fn long_x_tick_labels_do_not_collide() {
+    // GPS-like times: labels need ~9 significant digits.
+    let t0 = 1.3e9;
+    let fig = Figure::new("t").size(330, 250).panel(
+        Panel::linear("GPS time [s]", "y").series(Series::line("", [t0, t0 + 100.0], [0.0, 1.0])),
+    );
+    let f = &fig.frames().unwrap()[0];
+    let mut xs: Vec<(f64, usize)> = f
+        .x_ticks
+        .iter()
+        .filter_map(|t| Some((f.x_px(t.value)?, t.label.as_ref()?.chars().count())))
+        .collect();
+    xs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(xs.len() >= 2);
+    // Generous bound on the label width: 11 px per character at 17 px font.
+    for w in xs.windows(2) {
+        let need = 0.5 * 11.0 * (w[0].1 + w[1].1) as f64;
+        assert!(w[1].0 - w[0].0 >= need, "labels {w:?} overlap");
+    }
+    // Labels distinguish the ticks.
+    let labels: std::collections::HashSet<_> =
+        f.x_ticks.iter().filter_map(|t| t.label.clone()).collect();
+    assert_eq!(labels.len(), f.x_ticks.len());
+}

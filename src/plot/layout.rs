@@ -267,7 +267,7 @@ pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
 /// A 1-2-5 step giving about one tick per `spacing` px.
 fn auto_step(r: (f64, f64), len: f64, spacing: f64) -> f64 {
     let (lo, hi) = r;
-    let n = (len / spacing).max(2.0);
+    let n = (len / spacing).max(1.0);
     let raw = (hi - lo) / n;
     let mag = pow10(raw.log10().floor() as i32);
     let nrm = raw / mag;
@@ -307,7 +307,8 @@ fn linear_ticks_step(r: (f64, f64), step: f64) -> Vec<Tick> {
             } else {
                 let e = (v.abs().log10() + 1e-9).floor() as i32;
                 let dm = (e - step_exp).max(0) as usize;
-                minus(trim_mantissa(&format!("{v:.dm$e}")))
+                // Same number of mantissa digits on every tick (no trimming) so they line up.
+                minus(format!("{v:.dm$e}"))
             };
             Tick {
                 value: v,
@@ -666,6 +667,25 @@ fn equal_aspect(
     )
 }
 
+/// Whether neighbouring labelled x ticks leave at least 12 px between their labels.
+fn x_labels_fit(f: &Frame) -> bool {
+    let map = f.x_map();
+    let mut prev: Option<(f64, i32)> = None;
+    for t in &f.x_ticks {
+        let (Some(label), Some(x)) = (t.label.as_deref(), map.px(t.value)) else {
+            continue;
+        };
+        let w = text_size(label, TICK_PX, false).0;
+        if let Some((px, pw)) = prev {
+            if (x - px).abs() < 0.5 * (w + pw) as f64 + 12.0 {
+                return false;
+            }
+        }
+        prev = Some((x, w));
+    }
+    true
+}
+
 /// Resolve every panel's frame. Assumes the font is registered.
 pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
     let origin = format!("figure '{}'", fig.title);
@@ -783,7 +803,17 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
                 hpx,
             );
         }
-        f.x_ticks = ticks_for(&p.x, f.x_range, wpx, 95.0);
+        // Widen the x tick spacing until the labels do not collide (long labels such as
+        // 1.0000002e9 need more than the default).
+        let mut spacing = 95.0;
+        f.x_ticks = ticks_for(&p.x, f.x_range, wpx, spacing);
+        for _ in 0..8 {
+            if x_labels_fit(f) {
+                break;
+            }
+            spacing *= 1.4;
+            f.x_ticks = ticks_for(&p.x, f.x_range, wpx, spacing);
+        }
         f.y_ticks = ticks_for(&p.y, f.y_range, hpx, 50.0);
     }
     Ok(out)
