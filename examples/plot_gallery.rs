@@ -133,6 +133,7 @@ fn main() -> armlock::Result<()> {
     let r: Vec<f64> = y.iter().map(|v| v * 1e-3).collect();
     let ts = Figure::new("Doppler")
         .heights(&[3.0, 1.0])
+        .share_x()
         .panel(Panel::linear("", "f [Hz]").series(Series::line("one-way", &t, &y)))
         .panel(Panel::linear("Time [s]", "resid [Hz]").series(Series::step(
             "residual",

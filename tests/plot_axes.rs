@@ -279,3 +279,24 @@ fn long_x_tick_labels_do_not_collide() {
         f.x_ticks.iter().filter_map(|t| t.label.clone()).collect();
     assert_eq!(labels.len(), f.x_ticks.len());
 }
+
+#[test]
+fn share_x_gives_stacked_panels_one_time_axis() {
+    let t: Vec<f64> = (0..=100).map(|i| i as f64).collect();
+    let fig = Figure::new("ts")
+        .share_x()
+        .panel(Panel::linear("", "y").series(Series::line("y", &t, &t)))
+        .panel(Panel::linear("t [s]", "r").series(Series::line("r", &t[..11], &t[..11])))
+        .panel(
+            Panel::linear("t [s]", "z")
+                .x_range(3.0, 4.0)
+                .series(Series::line("z", &t, &t)),
+        );
+    let f = fig.frames().unwrap();
+    // 0..100 padded by 4 % on both panels with an automatic x axis; the explicit one is kept.
+    assert!((f[0].x_range.0 + 4.0).abs() < 1e-12 && (f[0].x_range.1 - 104.0).abs() < 1e-12);
+    assert_eq!(f[0].x_range, f[1].x_range);
+    assert_eq!(f[2].x_range, (3.0, 4.0));
+    // y ranges stay per panel.
+    assert!(f[1].y_range.1 < 11.0);
+}

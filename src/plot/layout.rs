@@ -715,7 +715,17 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
                 check_range(&o, name, ax.scale, r)?;
                 return Ok(r);
             }
-            auto_range(ax.scale, axis_values(p, y)).ok_or_else(|| {
+            let values = if fig.share_x && !y {
+                // Values of every panel with an automatic x axis of the same scale.
+                fig.panels
+                    .iter()
+                    .filter(|(q, _)| q.x.range.is_none() && q.x.scale == ax.scale)
+                    .flat_map(|(q, _)| axis_values(q, false))
+                    .collect()
+            } else {
+                axis_values(p, y)
+            };
+            auto_range(ax.scale, values).ok_or_else(|| {
                 Error::input(
                     o.clone(),
                     format!(

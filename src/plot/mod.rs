@@ -553,6 +553,9 @@ pub struct Figure {
     pub row_heights: Vec<f64>,
     /// Panels with an explicit cell, or `None` = next free cell in row-major order.
     pub panels: Vec<(Panel, Option<Cell>)>,
+    /// All panels without an explicit x range get the automatic x range of all of them
+    /// together (per scale): stacked time series or Bode panels with one time/frequency axis.
+    pub share_x: bool,
 }
 
 impl Figure {
@@ -565,6 +568,7 @@ impl Figure {
             grid: None,
             row_heights: Vec::new(),
             panels: Vec::new(),
+            share_x: false,
         }
     }
     /// Size in pixels.
@@ -581,6 +585,11 @@ impl Figure {
     /// Relative row heights, e.g. `[3.0, 1.0]` for a main panel over a small residual panel.
     pub fn heights(mut self, weights: &[f64]) -> Self {
         self.row_heights = weights.to_vec();
+        self
+    }
+    /// Give all panels without an explicit x range one common automatic x range.
+    pub fn share_x(mut self) -> Self {
+        self.share_x = true;
         self
     }
     /// Append a panel (next free cell).
