@@ -300,3 +300,23 @@ fn share_x_gives_stacked_panels_one_time_axis() {
     // y ranges stay per panel.
     assert!(f[1].y_range.1 < 11.0);
 }
+
+#[test]
+fn a_short_panel_still_gets_two_labelled_y_ticks() {
+    let fig = Figure::new("ts")
+        .heights(&[3.0, 1.0])
+        .panel(Panel::linear("", "y").series(Series::line("", [0.0, 1.0], [0.0, 1.0])))
+        .panel(Panel::linear("t", "r").series(Series::line("", [0.0, 1.0], [0.0, 0.3])));
+    let f = &fig.frames().unwrap()[1];
+    assert!(
+        f.bottom - f.top < 70,
+        "a short panel: {} px",
+        f.bottom - f.top
+    );
+    let inside = f
+        .y_ticks
+        .iter()
+        .filter(|t| t.label.is_some() && t.value >= f.y_range.0 && t.value <= f.y_range.1)
+        .count();
+    assert!(inside >= 2, "{:?}", f.y_ticks);
+}

@@ -267,7 +267,9 @@ pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
 /// A 1-2-5 step giving about one tick per `spacing` px.
 fn auto_step(r: (f64, f64), len: f64, spacing: f64) -> f64 {
     let (lo, hi) = r;
-    let n = (len / spacing).max(1.0);
+    // At least two intervals, except when the x labels were found too wide for the default
+    // spacing (95 px) and one interval is better than overlapping labels.
+    let n = (len / spacing).max(if spacing > 95.0 { 1.0 } else { 2.0 });
     let raw = (hi - lo) / n;
     let mag = pow10(raw.log10().floor() as i32);
     let nrm = raw / mag;
