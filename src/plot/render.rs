@@ -69,10 +69,35 @@ pub(crate) fn svg_string(fig: &Figure) -> Result<String> {
     let mut s = String::new();
     {
         let root = SVGBackend::with_string(&mut s, (fig.width, fig.height)).into_drawing_area();
-        draw(fig, &frames, &root, false)?;
+        draw(fig, &frames, &root, 1)?;
         root.present().map_err(|e| failed(fig, e))?;
     }
     Ok(s)
+}
+
+/// Supersampling factor of the bitmap.
+const SS: i32 = 2;
+
+/// Average `k x k` blocks of an RGB image of `(w k) x (h k)` pixels into `w x h`.
+fn downsample(big: &[u8], w: usize, h: usize, k: usize) -> Vec<u8> {
+    let bw = w * k;
+    let mut out = vec![0u8; w * h * 3];
+    let n = (k * k) as u32;
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let mut sum = 0u32;
+                for dy in 0..k {
+                    let row = (y * k + dy) * bw;
+                    for dx in 0..k {
+                        sum += big[(row + x * k + dx) * 3 + c] as u32;
+                    }
+                }
+                out[(y * w + x) * 3 + c] = ((sum + n / 2) / n) as u8;
+            }
+        }
+    }
+    out
 }
 
 /// Render into PNG bytes.
@@ -80,12 +105,16 @@ pub(crate) fn png_bytes(fig: &Figure) -> Result<Vec<u8>> {
     layout::ensure_font()?;
     let frames = layout::frames(fig)?;
     let (w, h) = (fig.width, fig.height);
-    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    // Draw at SS x the size and average SS x SS blocks: the bitmap backend does not
+    // anti-alias, this does.
+    let (sw, sh) = (w * SS as u32, h * SS as u32);
+    let mut big = vec![255u8; sw as usize * sh as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw(fig, &frames, &root, true)?;
+        let root = BitMapBackend::with_buffer(&mut big, (sw, sh)).into_drawing_area();
+        draw(fig, &frames, &root, SS)?;
         root.present().map_err(|e| failed(fig, e))?;
     }
+    let buf = downsample(&big, w as usize, h as usize, SS as usize);
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
@@ -105,23 +134,28 @@ fn failed(fig: &Figure, e: impl std::fmt::Display) -> Error {
 /// Drawing errors carry the backend's error type; we only need their message.
 type DResult = std::result::Result<(), String>;
 
-fn draw<DB: DrawingBackend>(
-    fig: &Figure,
-    frames: &[Frame],
-    root: &Area<DB>,
-    segments: bool,
-) -> Result<()> {
-    draw_all(fig, frames, root, segments).map_err(|e| failed(fig, e))
+fn draw<DB: DrawingBackend>(fig: &Figure, frames: &[Frame], root: &Area<DB>, k: i32) -> Result<()> {
+    draw_all(fig, frames, root, k).map_err(|e| failed(fig, e))
 }
 
 fn draw_all<DB: DrawingBackend>(
     fig: &Figure,
     frames: &[Frame],
     root: &Area<DB>,
-    segments: bool,
+    k: i32,
 ) -> DResult {
     let e = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&RGBAColor(255, 255, 255, 1.0)).map_err(e)?;
+    let pen = Pen {
+        root,
+        rect: Rect {
+            x0: 0.0,
+            y0: 0.0,
+            x1: fig.width as f64,
+            y1: fig.height as f64,
+        },
+        k,
+    };
     if !fig.title.is_empty() {
         let st = text_style(
             layout::TITLE_PX,
@@ -130,22 +164,24 @@ fn draw_all<DB: DrawingBackend>(
             HPos::Center,
             VPos::Top,
         );
-        root.draw_text(&fig.title, &st, (fig.width as i32 / 2, 10))
-            .map_err(e)?;
+        pen.text(&fig.title, (fig.width as i32 / 2, 10), &st)?;
     }
     for ((p, _), f) in fig.panels.iter().zip(frames) {
-        draw_panel(root, p, f, segments)?;
+        draw_panel(&pen, p, f)?;
     }
     Ok(())
 }
 
-/// Pixel-space drawing helpers bound to one panel.
+/// Pixel-space drawing helpers bound to one panel. All drawing goes through here so that
+/// the bitmap can be rendered supersampled: coordinates, widths and font sizes are in
+/// figure pixels and multiplied by `k` on the way out.
 struct Pen<'a, DB: DrawingBackend> {
     root: &'a Area<DB>,
     rect: Rect,
-    /// Draw wide polylines segment by segment: the bitmap backend joins wide segments with
-    /// unlimited miters, which spike far out at sharp corners (noisy data).
-    segments: bool,
+    /// Supersampling factor (1 for SVG). With `k > 1` (bitmap) wide polylines are also drawn
+    /// segment by segment: the bitmap backend joins wide segments with unlimited miters,
+    /// which spike far out at sharp corners (noisy data).
+    k: i32,
 }
 
 impl<DB: DrawingBackend> Pen<'_, DB> {
@@ -153,11 +189,35 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
         e.to_string()
     }
 
+    fn with_rect(&self, rect: Rect) -> Pen<'_, DB> {
+        Pen {
+            root: self.root,
+            rect,
+            k: self.k,
+        }
+    }
+
+    fn px(&self, p: P) -> (i32, i32) {
+        let k = self.k as f64;
+        ((p.0 * k).round() as i32, (p.1 * k).round() as i32)
+    }
+
+    fn ipx(&self, p: (i32, i32)) -> (i32, i32) {
+        (p.0 * self.k, p.1 * self.k)
+    }
+
+    fn st(&self, st: ShapeStyle) -> ShapeStyle {
+        ShapeStyle {
+            stroke_width: st.stroke_width * self.k as u32,
+            ..st
+        }
+    }
+
     /// Draw an already clipped polyline.
     fn path(&self, pts: &[P], st: ShapeStyle) -> DResult {
         let mut ip: Vec<(i32, i32)> = Vec::with_capacity(pts.len());
-        for &(x, y) in pts {
-            let q = (x.round() as i32, y.round() as i32);
+        for &p in pts {
+            let q = self.px(p);
             if ip.last() != Some(&q) {
                 ip.push(q);
             }
@@ -168,7 +228,8 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
         if ip.is_empty() {
             return Ok(());
         }
-        if self.segments && st.stroke_width > 1 && ip.len() > 2 {
+        let st = self.st(st);
+        if self.k > 1 && st.stroke_width > 1 && ip.len() > 2 {
             for w in ip.windows(2) {
                 self.root
                     .draw(&PathElement::new(vec![w[0], w[1]], st))
@@ -204,10 +265,7 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
         if clipped.len() < 3 {
             return Ok(());
         }
-        let ip: Vec<(i32, i32)> = clipped
-            .iter()
-            .map(|&(x, y)| (x.round() as i32, y.round() as i32))
-            .collect();
+        let ip: Vec<(i32, i32)> = clipped.iter().map(|&p| self.px(p)).collect();
         let st = ShapeStyle {
             color: rgba(c, alpha),
             filled: true,
@@ -217,39 +275,48 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
     }
 
     fn text(&self, s: &str, at: (i32, i32), st: &TextStyle) -> DResult {
-        self.root.draw_text(s, st, at).map_err(Self::err)
+        let mut st = st.clone();
+        st.font = st.font.resize(st.font.get_size() * self.k as f64);
+        self.root.draw_text(s, &st, self.ipx(at)).map_err(Self::err)
+    }
+
+    fn circle(&self, at: (i32, i32), r: u32, st: ShapeStyle) -> DResult {
+        self.root
+            .draw(&Circle::new(self.ipx(at), r * self.k as u32, self.st(st)))
+            .map_err(Self::err)
+    }
+
+    fn rect(&self, a: (i32, i32), b: (i32, i32), st: ShapeStyle) -> DResult {
+        self.root
+            .draw(&Rectangle::new([self.ipx(a), self.ipx(b)], self.st(st)))
+            .map_err(Self::err)
+    }
+
+    fn segment(&self, a: (i32, i32), b: (i32, i32), st: ShapeStyle) -> DResult {
+        self.root
+            .draw(&PathElement::new(
+                vec![self.ipx(a), self.ipx(b)],
+                self.st(st),
+            ))
+            .map_err(Self::err)
     }
 
     fn marker(&self, at: P, shape_: Marker, size: u32, c: Color, width: u32) -> DResult {
         let (x, y) = (at.0.round() as i32, at.1.round() as i32);
         let s = size as i32;
         let st = shape(c, width);
-        let line = |a: (i32, i32), b: (i32, i32)| {
-            self.root
-                .draw(&PathElement::new(vec![a, b], st))
-                .map_err(Self::err)
-        };
         match shape_ {
             Marker::Plus => {
-                line((x - s, y), (x + s, y))?;
-                line((x, y - s), (x, y + s))
+                self.segment((x - s, y), (x + s, y), st)?;
+                self.segment((x, y - s), (x, y + s), st)
             }
             Marker::Cross => {
-                line((x - s, y - s), (x + s, y + s))?;
-                line((x - s, y + s), (x + s, y - s))
+                self.segment((x - s, y - s), (x + s, y + s), st)?;
+                self.segment((x - s, y + s), (x + s, y - s), st)
             }
-            Marker::Circle => self
-                .root
-                .draw(&Circle::new((x, y), size, st))
-                .map_err(Self::err),
-            Marker::Dot => self
-                .root
-                .draw(&Circle::new((x, y), size, st.filled()))
-                .map_err(Self::err),
-            Marker::Square => self
-                .root
-                .draw(&Rectangle::new([(x - s, y - s), (x + s, y + s)], st))
-                .map_err(Self::err),
+            Marker::Circle => self.circle((x, y), size, st),
+            Marker::Dot => self.circle((x, y), size, st.filled()),
+            Marker::Square => self.rect((x - s, y - s), (x + s, y + s), st),
         }
     }
 }
@@ -402,23 +469,14 @@ enum Swatch {
     Marker(Marker, u32),
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    root: &Area<DB>,
-    p: &Panel,
-    f: &Frame,
-    segments: bool,
-) -> DResult {
+fn draw_panel<DB: DrawingBackend>(fig_pen: &Pen<DB>, p: &Panel, f: &Frame) -> DResult {
     let rect = Rect {
         x0: f.left as f64,
         y0: f.top as f64,
         x1: f.right as f64,
         y1: f.bottom as f64,
     };
-    let pen = Pen {
-        root,
-        rect,
-        segments,
-    };
+    let pen = fig_pen.with_rect(rect);
     let colors = item_colors(p);
 
     // Grid: minor first so major lines sit on top.
@@ -482,8 +540,7 @@ fn draw_panel<DB: DrawingBackend>(
                                 if rect.contains(q) {
                                     let ip = (q.0.round() as i32, q.1.round() as i32);
                                     if seen.insert(ip) {
-                                        root.draw(&Circle::new(ip, r, st))
-                                            .map_err(Pen::<DB>::err)?;
+                                        pen.circle(ip, r, st)?;
                                     }
                                 }
                             }
@@ -562,11 +619,11 @@ fn draw_panel<DB: DrawingBackend>(
     }
 
     // Frame, ticks, tick labels.
-    root.draw(&Rectangle::new(
-        [(f.left, f.top), (f.right, f.bottom)],
+    pen.rect(
+        (f.left, f.top),
+        (f.right, f.bottom),
         shape(Color::rgb(60, 60, 60), 1),
-    ))
-    .map_err(Pen::<DB>::err)?;
+    )?;
     let tick_st = shape(Color::rgb(60, 60, 60), 1);
     let xl = text_style(
         layout::TICK_PX,
@@ -665,14 +722,11 @@ fn draw_circle<DB: DrawingBackend>(
                 && py + ry <= rect.y1;
             if (rx - ry).abs() <= 0.5 && inside {
                 // A true circle: one <circle> element in SVG.
-                return pen
-                    .root
-                    .draw(&Circle::new(
-                        (px.round() as i32, py.round() as i32),
-                        rx.round() as u32,
-                        shape(c, style.width),
-                    ))
-                    .map_err(Pen::<DB>::err);
+                return pen.circle(
+                    (px.round() as i32, py.round() as i32),
+                    rx.round() as u32,
+                    shape(c, style.width),
+                );
             }
         }
     }
@@ -715,15 +769,12 @@ fn draw_legend<DB: DrawingBackend>(
         filled: true,
         stroke_width: 0,
     };
-    pen.root
-        .draw(&Rectangle::new([(x0, y0), (x0 + w, y0 + h)], bg))
-        .map_err(Pen::<DB>::err)?;
-    pen.root
-        .draw(&Rectangle::new(
-            [(x0, y0), (x0 + w, y0 + h)],
-            shape(Color::rgb(175, 175, 175), 1),
-        ))
-        .map_err(Pen::<DB>::err)?;
+    pen.rect((x0, y0), (x0 + w, y0 + h), bg)?;
+    pen.rect(
+        (x0, y0),
+        (x0 + w, y0 + h),
+        shape(Color::rgb(175, 175, 175), 1),
+    )?;
     let ts = text_style(
         layout::LEGEND_PX,
         false,
@@ -732,16 +783,12 @@ fn draw_legend<DB: DrawingBackend>(
         VPos::Center,
     );
     // The legend may stick out of a small plot area: draw it unclipped.
-    let free = Pen {
-        root: pen.root,
-        segments: pen.segments,
-        rect: Rect {
-            x0: f64::MIN,
-            y0: f64::MIN,
-            x1: f64::MAX,
-            y1: f64::MAX,
-        },
-    };
+    let free = pen.with_rect(Rect {
+        x0: f64::MIN,
+        y0: f64::MIN,
+        x1: f64::MAX,
+        y1: f64::MAX,
+    });
     for (k, (label, c, sw)) in entries.iter().enumerate() {
         let yc = y0 + 8 + row_h * k as i32 + row_h / 2 - 2;
         let (sx0, sx1) = ((x0 + 10) as f64, (x0 + 10 + sample_w) as f64);
@@ -765,13 +812,7 @@ fn draw_legend<DB: DrawingBackend>(
             }
             Swatch::Band => band_rect(&free, BAND_ALPHA)?,
             Swatch::Points => {
-                pen.root
-                    .draw(&Circle::new(
-                        (x0 + 10 + sample_w / 2, yc),
-                        4,
-                        shape(*c, 1).filled(),
-                    ))
-                    .map_err(Pen::<DB>::err)?;
+                pen.circle((x0 + 10 + sample_w / 2, yc), 4, shape(*c, 1).filled())?;
             }
             Swatch::Marker(m, wd) => {
                 free.marker(((x0 + 10 + sample_w / 2) as f64, yc as f64), *m, 6, *c, *wd)?;
