@@ -171,7 +171,7 @@ fn pow10(e: i32) -> f64 {
 /// The automatic range of an axis from its data values: for `Log10`, whole decades
 /// `10^floor(log10 min) .. 10^ceil(log10 max)` over the positive finite values; for
 /// `Linear`, `min..max` widened by 4 % of the span on each side (a constant `v` gives
-/// `v ± max(|v|/10, 1)`... see the code). `None` if there is no usable value.
+/// `v ± |v|/10`, and 0 gives `-1..1`). `None` if there is no usable value.
 ///
 /// ```
 /// use armlock::plot::{auto_range, Scale};

@@ -487,11 +487,9 @@ fn draw_panel<DB: DrawingBackend>(fig_pen: &Pen<DB>, p: &Panel, f: &Frame) -> DR
             } else {
                 Color::rgb(236, 236, 236)
             };
-            let st = shape(c, 1);
             for t in f.x_ticks.iter().filter(|t| t.major == major) {
                 if let Some(x) = f.x_px(t.value) {
                     pen.stroke(&[(x, rect.y0), (x, rect.y1)], c, &Style::new().width(1))?;
-                    let _ = st;
                 }
             }
             for t in f.y_ticks.iter().filter(|t| t.major == major) {
