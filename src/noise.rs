@@ -1,1 +1,200 @@
-//! (to be written)
+//! Seeded noise sources: independent random streams and power-law (`f^n`) noise.
+//!
+//! # Streams
+//! [`stream_rng`]`(seed, stream)` seeds a Xoshiro256++ generator from `seed` with SplitMix64
+//! (`rand_xoshiro`'s `seed_from_u64`) and then jumps it ahead by `stream * 2^128` outputs
+//! (`jump_ce(stream, 128)`, equivalent to calling `jump()` `stream` times), so every source
+//! has its own non-overlapping subsequence of one seed. The generator's integer output is
+//! portable bit for bit; Gaussians come from `rand_distr`'s `StandardNormal` (Ziggurat), whose
+//! rare tail/wedge branches call `exp`/`ln` of the platform's libm: the same seed gives the
+//! same numbers bit for bit on one platform (and, in practice, on every IEEE platform whose
+//! libm rounds those the same way).
+//!
+//! # Power-law noise
+//! [`PowerLawNoise`] makes noise of one-sided ASD `asd_at_1hz * f^exponent` (exponent
+//! -2..=2) by integrating (`y[n] = y[n-1] + w[n]`) or first-differencing
+//! (`y[n] = w[n] - w[n-1]`) white Gaussian noise `|exponent|` times. These are exact inverses
+//! of each other and have an exact physical meaning: the running sum of independent Gaussian
+//! increments *is* a continuous random walk (Wiener process) sampled at `fs`, and a phasemeter
+//! that differences white phase samples produces exactly the first difference. The discrete
+//! ASD is `asd_at_1hz * f^exponent * (sin(x)/x)^exponent`, `x = pi f / fs`
+//! ([`PowerLawNoise::discrete_asd_hz`]): exact at low frequency, within 1% (0.09 dB) of the
+//! power law below `0.078 fs` per integration/difference, and off by `(2/pi)^exponent`
+//! (3.9 dB per order) at Nyquist. For the random walk that deviation is not an error at all:
+//! `pi^2 / sin^2(pi f/fs) = sum_k 1/(f/fs + k)^2` is the continuous `1/f^2` spectrum aliased
+//! by sampling.
+//!
+//! Integrators start at zero (MODEL.md section 4: noise integrators at zero at t = 0), so a
+//! random walk starts at 0; differentiators start from a drawn history, so differenced noise is
+//! stationary from the first sample.
+
+use crate::error::{Error, Result};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+pub use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
+
+/// The generator of stream `stream` of `seed`: SplitMix64-seeded Xoshiro256++, jumped ahead by
+/// `stream * 2^128` outputs. Streams of one seed never overlap (for fewer than `2^128` draws
+/// each).
+///
+/// ```
+/// use armlock::noise::stream_rng;
+/// use rand::Rng;
+/// let mut a = stream_rng(7, 0);
+/// let mut b = stream_rng(7, 1);
+/// assert_ne!(a.next_u64(), b.next_u64());
+/// assert_eq!(stream_rng(7, 3).next_u64(), stream_rng(7, 3).next_u64());
+/// ```
+pub fn stream_rng(seed: u64, stream: u64) -> Xoshiro256PlusPlus {
+    let mut r = Xoshiro256PlusPlus::seed_from_u64(seed);
+    if stream > 0 {
+        r.jump_ce(stream, 128);
+    }
+    r
+}
+
+/// A standard normal draw (Ziggurat, `rand_distr::StandardNormal`).
+#[inline]
+pub fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    StandardNormal.sample(rng)
+}
+
+/// Configuration of a power-law noise source with one-sided ASD `asd_at_1hz * f^exponent`
+/// (unit/sqrt(Hz), `f` in Hz) at sample rate `fs`.
+///
+/// ```
+/// use armlock::noise::{stream_rng, PowerLawNoise};
+/// // free-running laser frequency noise, 40 kHz/sqrt(Hz) * (1 Hz / f), at 100 kHz
+/// let laser = PowerLawNoise::new(40e3, -1, 100e3).unwrap();
+/// let mut st = laser.state(stream_rng(1, 0));
+/// let x: Vec<f64> = (0..1000).map(|_| laser.sample(&mut st)).collect();
+/// assert!(x.iter().all(|v| v.is_finite()));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerLawNoise {
+    asd_at_1hz: f64,
+    exponent: i32,
+    fs: f64,
+    /// Standard deviation of the white sequence before integration/differencing.
+    sigma: f64,
+}
+
+/// The state of a [`PowerLawNoise`]: its generator and integrator/differentiator memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PowerLawNoiseState {
+    /// The generator (public so a caller can inspect or reuse it).
+    pub rng: Xoshiro256PlusPlus,
+    s1: f64,
+    s2: f64,
+}
+
+impl PowerLawNoise {
+    /// A source of ASD `asd_at_1hz * f^exponent`; `exponent` in -2..=2, `asd_at_1hz >= 0`,
+    /// `fs > 0`.
+    pub fn new(asd_at_1hz: f64, exponent: i32, fs: f64) -> Result<Self> {
+        let origin = "noise";
+        if !(asd_at_1hz.is_finite() && asd_at_1hz >= 0.0) {
+            return Err(Error::input(
+                origin,
+                format!("ASD at 1 Hz {asd_at_1hz}: expected a finite value >= 0"),
+            ));
+        }
+        if !(-2..=2).contains(&exponent) {
+            return Err(Error::input(
+                origin,
+                format!("exponent {exponent}: expected an integer in -2..=2"),
+            ));
+        }
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(Error::input(
+                origin,
+                format!("sample rate {fs} Hz: expected a positive finite number"),
+            ));
+        }
+        // White noise of ASD A has variance A^2 fs / 2. A running sum has gain
+        // 1 / (2 sin(pi f/fs)) ~ fs / (2 pi f), so scaling by 2 pi / fs per integration (and
+        // fs / (2 pi) per difference) makes the low-frequency ASD exactly A f^exponent.
+        let sigma = asd_at_1hz * (fs / 2.0).sqrt() * (2.0 * PI / fs).powi(-exponent);
+        Ok(PowerLawNoise {
+            asd_at_1hz,
+            exponent,
+            fs,
+            sigma,
+        })
+    }
+
+    /// A state drawing from `rng` (e.g. [`stream_rng`]`(seed, k)`).
+    pub fn state(&self, mut rng: Xoshiro256PlusPlus) -> PowerLawNoiseState {
+        let (mut s1, mut s2) = (0.0, 0.0);
+        // Differentiators start from a drawn history (stationary output from sample 0).
+        if self.exponent >= 1 {
+            s1 = self.sigma * gaussian(&mut rng);
+        }
+        if self.exponent == 2 {
+            s2 = self.sigma * gaussian(&mut rng);
+        }
+        PowerLawNoiseState { rng, s1, s2 }
+    }
+
+    /// The next sample (one Gaussian draw).
+    #[inline]
+    pub fn sample(&self, st: &mut PowerLawNoiseState) -> f64 {
+        let w = self.sigma * gaussian(&mut st.rng);
+        match self.exponent {
+            -2 => {
+                st.s1 += w;
+                st.s2 += st.s1;
+                st.s2
+            }
+            -1 => {
+                st.s1 += w;
+                st.s1
+            }
+            1 => {
+                let y = w - st.s1;
+                st.s1 = w;
+                y
+            }
+            2 => {
+                let y = w - 2.0 * st.s1 + st.s2;
+                st.s2 = st.s1;
+                st.s1 = w;
+                y
+            }
+            _ => w,
+        }
+    }
+
+    /// The specified ASD `asd_at_1hz * f^exponent` at `f` Hz.
+    pub fn asd_hz(&self, f: f64) -> f64 {
+        self.asd_at_1hz * f.powi(self.exponent)
+    }
+
+    /// The exact ASD of the generated sequence at `f` Hz (`0 < f <= fs/2`):
+    /// `asd_hz(f) * (sin(x)/x)^exponent`, `x = pi f / fs`.
+    pub fn discrete_asd_hz(&self, f: f64) -> f64 {
+        let x = PI * f / self.fs;
+        self.asd_hz(f) * (x.sin() / x).powi(self.exponent)
+    }
+
+    /// Standard deviation of the white sequence before integration/differencing.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// Sample rate (Hz).
+    pub fn fs(&self) -> f64 {
+        self.fs
+    }
+
+    /// The exponent of `f`.
+    pub fn exponent(&self) -> i32 {
+        self.exponent
+    }
+
+    /// The ASD at 1 Hz.
+    pub fn asd_at_1hz(&self) -> f64 {
+        self.asd_at_1hz
+    }
+}

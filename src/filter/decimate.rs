@@ -1,0 +1,439 @@
+//! Streaming multi-channel, multi-stage anti-alias decimator.
+//!
+//! Design (see [`Decimator::new`]): a cheap first stage (a cascade of `N` boxcars of length
+//! `R1`, i.e. the response of a CIC filter but run as an FIR, because a recursive CIC's
+//! integrators do not cancel exactly in floating point) whose nulls at multiples of
+//! `fs_in/R1` only have to protect the final band `[0, fs_out/2]`, followed by
+//! Kaiser-windowed-sinc FIR stages. Every stage is an input-driven polyphase decimator: each
+//! input frame adds `c * x[ch]` into `ceil(L/R)` accumulator rows (one per pending output), so
+//! its cost is `ceil(L/R)` multiply-adds per channel per input, the loop over channels
+//! innermost (it vectorises), and its memory is fixed.
+
+use super::fir::{fir_gain, kaiser_beta, kaiser_lowpass, kaiser_order};
+use crate::error::{Error, Result};
+use std::collections::HashMap;
+
+/// Designed stopband attenuation (dB): 10 dB above the 100 dB requirement.
+const ATTEN_DB: f64 = 110.0;
+/// Passband edge as a fraction of the output rate.
+const PASS: f64 = 0.4;
+/// Largest passband droop allowed for the boxcar stage (dB).
+const BOXCAR_DROOP_DB: f64 = 0.002;
+
+#[derive(Debug, Clone)]
+struct Stage {
+    /// Decimation factor.
+    r: usize,
+    /// Accumulator rows (`ceil(taps / r)`).
+    m: usize,
+    /// `coef[p * m + j] = h[j r + r - 1 - p]` (zero past the end of `h`).
+    coef: Vec<f64>,
+    /// The impulse response.
+    taps: Vec<f64>,
+    /// This stage's input rate (Hz).
+    fs_in: f64,
+    /// Whether this is a boxcar cascade stage (and its order).
+    boxcar: Option<usize>,
+}
+
+impl Stage {
+    fn new(taps: Vec<f64>, r: usize, fs_in: f64, boxcar: Option<usize>) -> Stage {
+        let m = taps.len().div_ceil(r);
+        let mut coef = vec![0.0; r * m];
+        for p in 0..r {
+            for j in 0..m {
+                let i = j * r + r - 1 - p;
+                coef[p * m + j] = taps.get(i).copied().unwrap_or(0.0);
+            }
+        }
+        Stage {
+            r,
+            m,
+            coef,
+            taps,
+            fs_in,
+            boxcar,
+        }
+    }
+
+    fn delay_s(&self) -> f64 {
+        (self.taps.len() as f64 - 1.0) / 2.0 / self.fs_in
+    }
+}
+
+#[derive(Debug, Clone)]
+struct StageState {
+    /// `m` rows of `channels` accumulators.
+    acc: Vec<f64>,
+    /// Output frame of this stage.
+    out: Vec<f64>,
+    /// Input phase within the current block (0..r).
+    p: usize,
+    /// Row of the output completed at the end of the current block.
+    q: usize,
+}
+
+impl Stage {
+    /// Adds one input frame; returns true when `st.out` holds a new output frame.
+    #[inline]
+    fn push(&self, st: &mut StageState, x: &[f64]) -> bool {
+        let c = st.out.len();
+        let m = self.m;
+        let coef = &self.coef[st.p * m..st.p * m + m];
+        let mut row = st.q;
+        for &h in coef {
+            let acc = &mut st.acc[row * c..row * c + c];
+            for (a, &v) in acc.iter_mut().zip(x) {
+                *a += h * v;
+            }
+            row += 1;
+            if row == m {
+                row = 0;
+            }
+        }
+        st.p += 1;
+        if st.p < self.r {
+            return false;
+        }
+        st.p = 0;
+        let acc = &mut st.acc[st.q * c..st.q * c + c];
+        st.out.copy_from_slice(acc);
+        acc.fill(0.0);
+        st.q += 1;
+        if st.q == m {
+            st.q = 0;
+        }
+        true
+    }
+}
+
+/// An immutable multi-stage decimator from `fs_in` to `fs_out` (integer ratio), with passband
+/// flat to `0.4 fs_out` within 0.01 dB and at least 100 dB (designed for 110 dB) rejection of
+/// everything that would alias into `[0, 0.5 fs_out]`, i.e. of every input frequency in
+/// `[0.5 fs_out, fs_in/2]`.
+///
+/// Timing: the output frame returned by the push of input frame `n` (0-based, time
+/// `n / fs_in`) estimates the signal at time `n / fs_in - delay_s()`. Outputs are returned on
+/// input frames `n = (k + 1) D - 1` (`D = fs_in/fs_out`). States start at zero, i.e. as if the
+/// input had been zero before the first frame.
+///
+/// ```
+/// use armlock::filter::Decimator;
+/// let dec = Decimator::new(4e3, 10.0).unwrap();
+/// let mut st = dec.state(2);
+/// let mut outputs = 0;
+/// for n in 0..40_000 {
+///     if let Some(y) = dec.push(&mut st, &[1.0, n as f64]) {
+///         outputs += 1;
+///         assert_eq!(y.len(), 2);
+///     }
+/// }
+/// assert_eq!(outputs, 100);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Decimator {
+    stages: Vec<Stage>,
+    fs_in: f64,
+    fs_out: f64,
+    ratio: usize,
+}
+
+/// Per-run state of a [`Decimator`] for a fixed number of channels; its memory is fixed.
+#[derive(Debug, Clone)]
+pub struct DecimatorState {
+    stages: Vec<StageState>,
+    /// Output buffer when there are no stages (ratio 1).
+    out: Vec<f64>,
+}
+
+impl DecimatorState {
+    /// Bytes of sample memory held (accumulators and buffers); independent of run length.
+    pub fn memory_bytes(&self) -> usize {
+        let n: usize = self
+            .stages
+            .iter()
+            .map(|s| s.acc.len() + s.out.len())
+            .sum::<usize>()
+            + self.out.len();
+        n * std::mem::size_of::<f64>()
+    }
+
+    /// Number of channels.
+    pub fn channels(&self) -> usize {
+        self.out.len()
+    }
+}
+
+/// A planned FIR stage: (decimation, taps, stop edge in Hz).
+#[derive(Debug, Clone, Copy)]
+struct FirPlan {
+    r: usize,
+    taps: usize,
+    stop: f64,
+}
+
+/// Divisors of `n`, ascending.
+fn divisors(n: usize) -> Vec<usize> {
+    let mut lo = Vec::new();
+    let mut hi = Vec::new();
+    let mut i = 1;
+    while i * i <= n {
+        if n.is_multiple_of(i) {
+            lo.push(i);
+            if i * i != n {
+                hi.push(n / i);
+            }
+        }
+        i += 1;
+    }
+    lo.extend(hi.into_iter().rev());
+    lo
+}
+
+/// Best chain of Kaiser stages from `q * fs_out` down to `fs_out`: (cost in multiply-adds per
+/// input sample of the chain, stages).
+fn plan_fir(
+    q: usize,
+    fs_out: f64,
+    memo: &mut HashMap<usize, (f64, Vec<FirPlan>)>,
+) -> (f64, Vec<FirPlan>) {
+    if q == 1 {
+        return (0.0, vec![]);
+    }
+    if let Some(v) = memo.get(&q) {
+        return v.clone();
+    }
+    let f_in = q as f64 * fs_out;
+    let pass = PASS * fs_out;
+    let mut best: Option<(f64, Vec<FirPlan>)> = None;
+    for r in divisors(q).into_iter().filter(|&r| r > 1) {
+        let rest = q / r;
+        let f_out = rest as f64 * fs_out;
+        // Protect only what would alias into the final band; the final stage protects
+        // everything above fs_out/2.
+        let stop = if rest == 1 {
+            0.5 * fs_out
+        } else {
+            f_out - 0.5 * fs_out
+        };
+        let taps = kaiser_order(ATTEN_DB, (stop - pass) / f_in);
+        let m = taps.div_ceil(r);
+        let (rc, mut rs) = plan_fir(rest, fs_out, memo);
+        let cost = m as f64 + rc / r as f64;
+        if best.as_ref().is_none_or(|b| cost < b.0) {
+            let mut v = vec![FirPlan { r, taps, stop }];
+            v.append(&mut rs);
+            best = Some((cost, v));
+        }
+    }
+    let b = best.unwrap_or((0.0, vec![]));
+    memo.insert(q, b.clone());
+    b
+}
+
+/// Gain of a cascade of `n` boxcars of length `r` at `f` (fraction of the input rate).
+fn boxcar_gain(r: usize, n: usize, f: f64) -> f64 {
+    let x = std::f64::consts::PI * f;
+    let s = x.sin();
+    if s.abs() < 1e-300 {
+        return 1.0;
+    }
+    ((r as f64 * x).sin() / (r as f64 * s)).abs().powi(n as i32)
+}
+
+/// Whether a boxcar^n stage decimating by `r` from `fs_in` meets its job: droop at the
+/// passband edge and rejection of the bands `k fs_in/r +- fs_out/2`.
+fn boxcar_ok(r: usize, n: usize, fs_in: f64, fs_out: f64) -> bool {
+    let lim = 10f64.powf(-ATTEN_DB / 20.0);
+    let droop = -20.0 * boxcar_gain(r, n, PASS * fs_out / fs_in).log10();
+    if droop > BOXCAR_DROOP_DB {
+        return false;
+    }
+    let fs1 = fs_in / r as f64;
+    for k in 1..=r / 2 {
+        for f in [k as f64 * fs1 - 0.5 * fs_out, k as f64 * fs1 + 0.5 * fs_out] {
+            if f <= fs_in / 2.0 && boxcar_gain(r, n, f / fs_in) > lim {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Taps of `n` boxcars of length `r` convolved, normalised to unit DC gain.
+fn boxcar_taps(r: usize, n: usize) -> Vec<f64> {
+    let mut h = vec![1.0];
+    for _ in 0..n {
+        let mut g = vec![0.0; h.len() + r - 1];
+        for (i, &v) in h.iter().enumerate() {
+            for x in &mut g[i..i + r] {
+                *x += v;
+            }
+        }
+        h = g;
+    }
+    let s: f64 = h.iter().sum();
+    h.iter().map(|v| v / s).collect()
+}
+
+impl Decimator {
+    /// Designs a decimator from `fs_in` to `fs_out` (Hz); `fs_in / fs_out` must be an integer.
+    ///
+    /// The plan minimises multiply-adds per input sample: an optional boxcar-cascade first
+    /// stage (order 1..=4, droop <= 0.002 dB at `0.4 fs_out`, >= 110 dB at
+    /// `k fs_in/R1 +- fs_out/2`), then Kaiser stages whose stopbands start at
+    /// `fs_stage_out - fs_out/2` (the final one at `fs_out/2`), each designed for 110 dB.
+    /// 100 kHz -> 10 Hz: boxcar^2 by 25, then Kaiser stages (see `stages()`).
+    pub fn new(fs_in: f64, fs_out: f64) -> Result<Decimator> {
+        let origin = "decimator";
+        if !(fs_in.is_finite() && fs_in > 0.0 && fs_out.is_finite() && fs_out > 0.0) {
+            return Err(Error::input(
+                origin,
+                format!("rates {fs_in} Hz -> {fs_out} Hz: expected positive finite numbers"),
+            ));
+        }
+        let d = (fs_in / fs_out).round();
+        if d < 1.0 || ((fs_in / fs_out) - d).abs() > 1e-9 * d || d > 1e9 {
+            return Err(Error::input(
+                origin,
+                format!(
+                    "rates {fs_in} Hz -> {fs_out} Hz: the input rate must be an integer multiple \
+                     (1..1e9) of the output rate"
+                ),
+            ));
+        }
+        let d = d as usize;
+        let mut memo = HashMap::new();
+        // Option without a boxcar stage.
+        let (c0, p0) = plan_fir(d, fs_out, &mut memo);
+        let mut best: (f64, Option<(usize, usize)>, Vec<FirPlan>) = (c0, None, p0);
+        for r1 in divisors(d)
+            .into_iter()
+            .rev()
+            .filter(|&r| r > 1 && d / r >= 2)
+        {
+            if let Some(n) = (1..=4).find(|&n| boxcar_ok(r1, n, fs_in, fs_out)) {
+                let (c, p) = plan_fir(d / r1, fs_out, &mut memo);
+                let cost = n as f64 + c / r1 as f64;
+                if cost < best.0 {
+                    best = (cost, Some((r1, n)), p);
+                }
+            }
+        }
+        let mut stages = Vec::new();
+        let mut rate = fs_in;
+        if let Some((r1, n)) = best.1 {
+            stages.push(Stage::new(boxcar_taps(r1, n), r1, rate, Some(n)));
+            rate /= r1 as f64;
+        }
+        for p in best.2 {
+            let cutoff = (PASS * fs_out + p.stop) / 2.0 / rate;
+            let taps = kaiser_lowpass(p.taps, cutoff, kaiser_beta(ATTEN_DB));
+            stages.push(Stage::new(taps, p.r, rate, None));
+            rate /= p.r as f64;
+        }
+        Ok(Decimator {
+            stages,
+            fs_in,
+            fs_out,
+            ratio: d,
+        })
+    }
+
+    /// A fresh (zeroed) state for `channels` channels processed together.
+    pub fn state(&self, channels: usize) -> DecimatorState {
+        DecimatorState {
+            stages: self
+                .stages
+                .iter()
+                .map(|s| StageState {
+                    acc: vec![0.0; s.m * channels],
+                    out: vec![0.0; channels],
+                    p: 0,
+                    q: 0,
+                })
+                .collect(),
+            out: vec![0.0; channels],
+        }
+    }
+
+    /// Pushes one input frame (one sample per channel; `frame.len()` must equal the state's
+    /// channel count) and returns the output frame when one is ready. No allocation.
+    ///
+    /// # Panics
+    /// If `frame.len()` differs from the state's channel count (a programming error).
+    #[inline]
+    pub fn push<'a>(&self, st: &'a mut DecimatorState, frame: &[f64]) -> Option<&'a [f64]> {
+        assert_eq!(
+            frame.len(),
+            st.out.len(),
+            "Decimator::push: frame length must equal the state's channel count"
+        );
+        let n = self.stages.len();
+        if n == 0 {
+            st.out.copy_from_slice(frame);
+            return Some(&st.out);
+        }
+        if !self.stages[0].push(&mut st.stages[0], frame) {
+            return None;
+        }
+        for i in 1..n {
+            let (a, b) = st.stages.split_at_mut(i);
+            if !self.stages[i].push(&mut b[0], &a[i - 1].out) {
+                return None;
+            }
+        }
+        Some(&st.stages[n - 1].out)
+    }
+
+    /// Group delay (s): the output returned at input time `t` estimates the input at
+    /// `t - delay_s()`.
+    pub fn delay_s(&self) -> f64 {
+        self.stages.iter().map(|s| s.delay_s()).sum()
+    }
+
+    /// Magnitude of the overall response to an input sine at `f` Hz (the product of the
+    /// stages' responses; the output appears at `f` folded into `[0, fs_out/2]`).
+    pub fn gain_hz(&self, f: f64) -> f64 {
+        self.stages
+            .iter()
+            .map(|s| fir_gain(&s.taps, f / s.fs_in))
+            .product()
+    }
+
+    /// The stages as `(decimation factor, taps)`, first to last.
+    pub fn stages(&self) -> Vec<(usize, usize)> {
+        self.stages.iter().map(|s| (s.r, s.taps.len())).collect()
+    }
+
+    /// Order of the boxcar first stage, if there is one.
+    pub fn boxcar_order(&self) -> Option<usize> {
+        self.stages.first().and_then(|s| s.boxcar)
+    }
+
+    /// Multiply-adds per input frame and channel, all stages included.
+    pub fn macs_per_input(&self) -> f64 {
+        let mut rate = 1.0;
+        let mut c = 0.0;
+        for s in &self.stages {
+            c += s.m as f64 * rate;
+            rate /= s.r as f64;
+        }
+        c
+    }
+
+    /// Input rate (Hz).
+    pub fn fs_in(&self) -> f64 {
+        self.fs_in
+    }
+
+    /// Output rate (Hz).
+    pub fn fs_out(&self) -> f64 {
+        self.fs_out
+    }
+
+    /// The integer ratio `fs_in / fs_out`.
+    pub fn ratio(&self) -> usize {
+        self.ratio
+    }
+}

@@ -1,0 +1,442 @@
+//! Discrete systems built from [`Lti`] trees: series cascades of sections and parallel banks.
+
+use super::bilinear::discretise_zpk;
+use super::section::{split, Section};
+use super::Method;
+use crate::error::{Error, Result};
+use crate::lti::Lti;
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// A node of the discrete tree; each node owns a contiguous run of the state vector.
+#[derive(Debug, Clone)]
+enum Node {
+    /// A pure gain (no state).
+    Gain(f64),
+    /// Sections in series.
+    Cascade(Vec<Section>),
+    /// Children in series, with their state lengths.
+    Series(Vec<(Node, usize)>),
+    /// Children in parallel (outputs summed), with their state lengths.
+    Parallel(Vec<(Node, usize)>),
+    /// Parallel first-order branches `d_i + k_i z^-1/(1 - (1 - e_i) z^-1)` as arrays (the
+    /// loop vectorises), plus `d_sum = sum d_i` and any pure-gain branches.
+    Bank {
+        d_sum: f64,
+        k: Vec<f64>,
+        e: Vec<f64>,
+    },
+}
+
+impl Node {
+    fn state_len(&self) -> usize {
+        match self {
+            Node::Gain(_) => 0,
+            Node::Cascade(v) => v.iter().map(|s| s.order()).sum(),
+            Node::Series(v) | Node::Parallel(v) => v.iter().map(|c| c.1).sum(),
+            Node::Bank { k, .. } => k.len(),
+        }
+    }
+
+    fn feedthrough(&self) -> f64 {
+        match self {
+            Node::Gain(g) => *g,
+            Node::Cascade(v) => v.iter().map(|s| s.feedthrough()).product(),
+            Node::Series(v) => v.iter().map(|c| c.0.feedthrough()).product(),
+            Node::Parallel(v) => v.iter().map(|c| c.0.feedthrough()).sum(),
+            Node::Bank { d_sum, .. } => *d_sum,
+        }
+    }
+
+    /// Output for input `u` without changing the state.
+    fn peek(&self, x: &[f64], u: f64) -> f64 {
+        match self {
+            Node::Gain(g) => g * u,
+            Node::Cascade(v) => {
+                let mut y = u;
+                let mut i = 0;
+                for s in v {
+                    match *s {
+                        Section::First { d, .. } => {
+                            y = d * y + x[i];
+                            i += 1;
+                        }
+                        Section::Second { b0, .. } => {
+                            y = b0 * y + x[i];
+                            i += 2;
+                        }
+                    }
+                }
+                y
+            }
+            Node::Series(v) => {
+                let mut y = u;
+                let mut off = 0;
+                for (c, n) in v {
+                    y = c.peek(&x[off..off + n], y);
+                    off += n;
+                }
+                y
+            }
+            Node::Parallel(v) => {
+                let mut y = 0.0;
+                let mut off = 0;
+                for (c, n) in v {
+                    y += c.peek(&x[off..off + n], u);
+                    off += n;
+                }
+                y
+            }
+            Node::Bank { d_sum, .. } => d_sum * u + x.iter().sum::<f64>(),
+        }
+    }
+
+    #[inline]
+    fn step(&self, x: &mut [f64], u: f64) -> f64 {
+        match self {
+            Node::Gain(g) => g * u,
+            Node::Cascade(v) => cascade_step(v, x, u),
+            Node::Series(v) => {
+                let mut y = u;
+                let mut rest = x;
+                for (c, n) in v {
+                    let (mine, tail) = rest.split_at_mut(*n);
+                    y = c.step(mine, y);
+                    rest = tail;
+                }
+                y
+            }
+            Node::Parallel(v) => {
+                let mut y = 0.0;
+                let mut rest = x;
+                for (c, n) in v {
+                    let (mine, tail) = rest.split_at_mut(*n);
+                    y += c.step(mine, u);
+                    rest = tail;
+                }
+                y
+            }
+            Node::Bank { d_sum, k, e } => {
+                let n = k.len().min(e.len()).min(x.len());
+                let (x, k, e) = (&mut x[..n], &k[..n], &e[..n]);
+                let mut acc = 0.0;
+                for i in 0..n {
+                    let xi = x[i];
+                    acc += xi;
+                    x[i] = xi + (k[i] * u - e[i] * xi);
+                }
+                d_sum * u + acc
+            }
+        }
+    }
+
+    fn response(&self, zm1: Complex64, w: Complex64) -> Complex64 {
+        match self {
+            Node::Gain(g) => Complex64::new(*g, 0.0),
+            Node::Cascade(v) => v.iter().map(|s| s.response(zm1, w)).product(),
+            Node::Series(v) => v.iter().map(|c| c.0.response(zm1, w)).product(),
+            Node::Parallel(v) => v.iter().map(|c| c.0.response(zm1, w)).sum(),
+            Node::Bank { d_sum, k, e } => {
+                let mut h = Complex64::new(*d_sum, 0.0);
+                for (k, e) in k.iter().zip(e) {
+                    h += k / (zm1 + e);
+                }
+                // (the bank's branches have their zeros at z = -1: no cancellation)
+                h
+            }
+        }
+    }
+
+    fn sections(&self) -> usize {
+        match self {
+            Node::Gain(_) => 0,
+            Node::Cascade(v) => v.len(),
+            Node::Series(v) | Node::Parallel(v) => v.iter().map(|c| c.0.sections()).sum(),
+            Node::Bank { k, .. } => k.len(),
+        }
+    }
+}
+
+#[inline]
+fn cascade_step(v: &[Section], x: &mut [f64], u: f64) -> f64 {
+    let mut y = u;
+    let mut i = 0;
+    for s in v {
+        match *s {
+            Section::First { d, k, e } => {
+                let xi = x[i];
+                let out = d * y + xi;
+                x[i] = xi + (k * y - e * xi);
+                y = out;
+                i += 1;
+            }
+            Section::Second { b0, b1, b2, a1, a2 } => {
+                let out = b0 * y + x[i];
+                x[i] = b1 * y - a1 * out + x[i + 1];
+                x[i + 1] = b2 * y - a2 * out;
+                y = out;
+                i += 2;
+            }
+        }
+    }
+    y
+}
+
+/// Wraps a node with its state length.
+fn child(n: Node) -> (Node, usize) {
+    let l = n.state_len();
+    (n, l)
+}
+
+/// Gathers a product's leaves (through nested products) into one zpk; sums are collected
+/// separately.
+fn gather<'a>(
+    v: &'a [Lti],
+    k: &mut f64,
+    zeros: &mut Vec<Complex64>,
+    poles: &mut Vec<Complex64>,
+    sums: &mut Vec<&'a [Lti]>,
+) {
+    for x in v {
+        match x {
+            Lti::Zpk {
+                k: kk,
+                zeros: z,
+                poles: p,
+            } => {
+                *k *= kk;
+                zeros.extend_from_slice(z);
+                poles.extend_from_slice(p);
+            }
+            Lti::Product(w) => gather(w, k, zeros, poles, sums),
+            Lti::Sum(w) => sums.push(w),
+        }
+    }
+}
+
+fn zpk_node(
+    k: f64,
+    zeros: &[Complex64],
+    poles: &[Complex64],
+    fs: f64,
+    method: Method,
+    origin: &str,
+) -> Result<Node> {
+    let dz = discretise_zpk(k, zeros, poles, fs, method, origin)?;
+    let (secs, g) = split(dz);
+    Ok(if secs.is_empty() {
+        Node::Gain(g)
+    } else {
+        Node::Cascade(secs)
+    })
+}
+
+fn build(lti: &Lti, fs: f64, method: Method, origin: &str) -> Result<Node> {
+    match lti {
+        Lti::Zpk { k, zeros, poles } => zpk_node(*k, zeros, poles, fs, method, origin),
+        Lti::Product(v) => {
+            let (mut k, mut zeros, mut poles, mut sums) = (1.0, vec![], vec![], vec![]);
+            gather(v, &mut k, &mut zeros, &mut poles, &mut sums);
+            let pure = zpk_node(k, &zeros, &poles, fs, method, origin)?;
+            if sums.is_empty() {
+                return Ok(pure);
+            }
+            let mut kids = Vec::new();
+            if !matches!(pure, Node::Gain(g) if g == 1.0) {
+                kids.push(child(pure));
+            }
+            for (i, s) in sums.iter().enumerate() {
+                let o = format!("{origin} > parallel stage {i}");
+                kids.push(child(build_sum(s, fs, method, &o)?));
+            }
+            Ok(if kids.len() == 1 {
+                kids.pop().map(|c| c.0).unwrap_or(Node::Gain(1.0))
+            } else {
+                Node::Series(kids)
+            })
+        }
+        Lti::Sum(v) => build_sum(v, fs, method, origin),
+    }
+}
+
+/// Flattens nested sums (a sum of sums is one sum).
+fn flatten_sum<'a>(v: &'a [Lti], out: &mut Vec<&'a Lti>) {
+    for b in v {
+        match b {
+            Lti::Sum(w) => flatten_sum(w, out),
+            _ => out.push(b),
+        }
+    }
+}
+
+fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str) -> Result<Node> {
+    let mut flat = Vec::new();
+    flatten_sum(v, &mut flat);
+    let mut kids = Vec::with_capacity(flat.len());
+    for (i, b) in flat.iter().enumerate() {
+        kids.push(build(b, fs, method, &format!("{origin} > branch {i}"))?);
+    }
+    // A bank of gains and single first-order sections runs as arrays.
+    let simple = kids.iter().all(|n| match n {
+        Node::Gain(_) => true,
+        Node::Cascade(s) => s.len() == 1 && s[0].order() == 1,
+        _ => false,
+    });
+    if simple {
+        let (mut d_sum, mut k, mut e) = (0.0, vec![], vec![]);
+        for n in &kids {
+            match n {
+                Node::Gain(g) => d_sum += g,
+                Node::Cascade(s) => {
+                    if let Section::First { d, k: kk, e: ee } = s[0] {
+                        d_sum += d;
+                        k.push(kk);
+                        e.push(ee);
+                    }
+                }
+                _ => {}
+            }
+        }
+        return Ok(Node::Bank { d_sum, k, e });
+    }
+    Ok(Node::Parallel(kids.into_iter().map(child).collect()))
+}
+
+/// An immutable discrete system built from an [`Lti`] tree at a sample rate (see the module
+/// documentation for the structure). Drive it with any number of [`SystemState`]s.
+///
+/// ```
+/// use armlock::filter::{Method, System};
+/// use armlock::lti::Lti;
+/// use num_complex::Complex64;
+/// // a 10 Hz single pole with unity DC gain, at 1 kHz
+/// let w = 2.0 * std::f64::consts::PI * 10.0;
+/// let lp = Lti::Zpk { k: w, zeros: vec![], poles: vec![Complex64::new(-w, 0.0)] };
+/// let sys = System::from_lti(&lp, 1e3, Method::BilinearPrewarp).unwrap();
+/// let mut st = sys.state();
+/// let mut y = 0.0;
+/// for _ in 0..10_000 {
+///     y = sys.step(&mut st, 1.0);
+/// }
+/// assert!((y - 1.0).abs() < 1e-12); // DC gain exact
+/// assert!((sys.response_hz(10.0).norm() - 0.5f64.sqrt()).abs() < 1e-12); // corner exact
+/// ```
+#[derive(Debug, Clone)]
+pub struct System {
+    root: Node,
+    fs: f64,
+    d: f64,
+    len: usize,
+}
+
+/// The mutable state of a [`System`] (all zeros when created).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemState {
+    x: Vec<f64>,
+}
+
+impl SystemState {
+    /// The raw state variables (for inspection and tests).
+    pub fn as_slice(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The raw state variables, mutable (e.g. to set a random state in a test).
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        &mut self.x
+    }
+
+    /// Sets every state variable to zero.
+    pub fn reset(&mut self) {
+        self.x.fill(0.0);
+    }
+}
+
+impl System {
+    /// Discretises `lti` at `fs` (Hz) with `method`.
+    ///
+    /// Errors (as [`Error::Input`], origin `"filter"`) for a non-positive or non-finite rate, a
+    /// prewarp frequency outside `(0, fs/2)`, non-finite roots or gains, complex roots without
+    /// a conjugate partner, or a product whose series part is improper.
+    pub fn from_lti(lti: &Lti, fs: f64, method: Method) -> Result<System> {
+        let origin = "filter";
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(Error::input(
+                origin,
+                format!("sample rate {fs} Hz: expected a positive finite number"),
+            ));
+        }
+        if let Method::PrewarpAt(f) = method {
+            if !(f > 0.0 && f < fs / 2.0) {
+                return Err(Error::input(
+                    origin,
+                    format!(
+                        "prewarp frequency {f} Hz: expected a value in (0, fs/2 = {} Hz)",
+                        fs / 2.0
+                    ),
+                ));
+            }
+        }
+        let root = build(lti, fs, method, origin)?;
+        Ok(System {
+            d: root.feedthrough(),
+            len: root.state_len(),
+            root,
+            fs,
+        })
+    }
+
+    /// A fresh state (all zeros).
+    pub fn state(&self) -> SystemState {
+        SystemState {
+            x: vec![0.0; self.len],
+        }
+    }
+
+    /// The direct feed-through `d` in `y[n] = d u[n] + free_output`.
+    #[inline]
+    pub fn feedthrough(&self) -> f64 {
+        self.d
+    }
+
+    /// The output `y[n]` if `u[n] = 0`, without changing the state.
+    #[inline]
+    pub fn free_output(&self, st: &SystemState) -> f64 {
+        self.root.peek(&st.x, 0.0)
+    }
+
+    /// One sample: returns `y[n] = d u[n] + free_output` and advances the state.
+    #[inline]
+    pub fn step(&self, st: &mut SystemState, u: f64) -> f64 {
+        match &self.root {
+            // The common case (one cascade) without the recursion.
+            Node::Cascade(v) => cascade_step(v, &mut st.x, u),
+            n => n.step(&mut st.x, u),
+        }
+    }
+
+    /// The exact response of the discrete system at `z = exp(i 2 pi f / fs)`.
+    pub fn response_hz(&self, f: f64) -> Complex64 {
+        let th = 2.0 * PI * f / self.fs;
+        // z - 1 = -2 sin^2(th/2) + i sin(th), accurate for small th.
+        let sh = (th / 2.0).sin();
+        let zm1 = Complex64::new(-2.0 * sh * sh, th.sin());
+        let w = Complex64::new(th.cos(), -th.sin());
+        self.root.response(zm1, w)
+    }
+
+    /// The sample rate (Hz).
+    pub fn fs(&self) -> f64 {
+        self.fs
+    }
+
+    /// Number of state variables.
+    pub fn order(&self) -> usize {
+        self.len
+    }
+
+    /// Number of sections (first- and second-order, bank branches included).
+    pub fn sections(&self) -> usize {
+        self.root.sections()
+    }
+}
