@@ -241,23 +241,22 @@ fn model_stages_match_continuous_within_warping_bounds() {
 #[test]
 fn report_discretisation_errors_up_to_the_upper_ugf() {
     // Printed for notes/readme-filter.md (run with --nocapture); asserts only the bound.
-    let freqs = logspace(-4.0, (2.6e3f64).log10(), 300);
-    for (name, lti, fs) in [
-        ("master grace-fo @100k", master(0.7, true), 100e3),
-        ("econ controller @4k", master(0.7, false), 4e3),
-        ("T_econ @4k", t_econ(), 4e3),
+    // Upper UGFs: hifi about 2.6 kHz, econ about 240 Hz (MODEL.md sections 2 and 4).
+    let econ_loop = Lti::Product(vec![master(0.7, false), t_econ()]);
+    for (name, lti, fs, top) in [
+        ("master grace-fo @100k", master(0.7, true), 100e3, 2.6e3f64),
+        ("econ controller @4k", master(0.7, false), 4e3, 240.0),
+        ("T_econ @4k", t_econ(), 4e3, 240.0),
+        ("econ loop G*T_econ @4k", econ_loop.clone(), 4e3, 240.0),
+        ("econ loop G*T_econ @4k", econ_loop, 4e3, 1e3),
     ] {
+        let freqs = logspace(-4.0, top.log10(), 300);
         for m in [Method::Bilinear, Method::BilinearPrewarp] {
-            let top: Vec<f64> = freqs
-                .iter()
-                .copied()
-                .filter(|f| *f <= if fs < 1e4 { 1e3 } else { 2.6e3 })
-                .collect();
-            let (_, e) = check_within_bound(&lti, fs, m, &top);
+            let (_, e) = check_within_bound(&lti, fs, m, &freqs);
             println!(
-                "{name:24} {m:?}: max |H_d/H - 1| = {e:.2e} ({:.4} dB) up to {:.0} Hz",
+                "{name:24} {:16} max |H_d/H - 1| = {e:.2e} ({:.4} dB) up to {top:.0} Hz",
+                format!("{m:?}"),
                 20.0 * (1.0 + e).log10(),
-                top.last().unwrap()
             );
         }
     }
@@ -455,4 +454,56 @@ fn master_controller_structure() {
     assert_eq!(sys.order(), 16);
     assert_eq!(sys.sections(), 16);
     assert_eq!(sys.fs(), 100e3);
+}
+
+/// `(f, H)` rows of a fixture made by `fixtures/filter/make_fixtures.py` (scipy).
+fn fixture(name: &str) -> Vec<(f64, Complex64)> {
+    let path = format!("{}/fixtures/filter/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            (v[0], Complex64::new(v[1], v[2]))
+        })
+        .collect()
+}
+
+#[test]
+fn plain_bilinear_matches_scipy() {
+    // scipy evaluates prod(z - p) with poles 1.9e-7 from z = 1 at 100 kHz, so it is itself
+    // good to only ~1e-9 relative at the lowest frequencies.
+    for (name, lti, fs) in [
+        ("master_bilinear_100k.csv", master(0.7, true), 100e3),
+        ("econ_controller_bilinear_4k.csv", master(0.7, false), 4e3),
+        ("t_econ_bilinear_4k.csv", t_econ(), 4e3),
+    ] {
+        let sys = System::from_lti(&lti, fs, Method::Bilinear).unwrap();
+        let rows = fixture(name);
+        assert_eq!(rows.len(), 200);
+        for (f, h) in rows {
+            let ours = sys.response_hz(f);
+            let rel = (ours - h).norm() / h.norm();
+            assert!(rel < 1e-8, "{name} f {f}: {ours} vs scipy {h} ({rel:e})");
+        }
+    }
+}
+
+#[test]
+fn time_domain_dc_gain_through_poles_near_z_one_is_exact() {
+    // Stage 1 at 100 kHz: poles 0.7 and 3 Hz (1 - z = 4.4e-5 and 1.9e-4), zeros 0.1 and
+    // 100 Hz. DC gain (0.1 * 100) / (0.7 * 3) in the Hz convention with k = 1... times
+    // 2 pi factors: k prod(-z)/prod(-p) = (2 pi)^2 (0.1 * 100) / ((2 pi)^2 (0.7 * 3)).
+    let g1 = zpk_hz(1.0, &[0.1, 100.0], &[0.7, 3.0]);
+    let want = 0.1 * 100.0 / (0.7 * 3.0);
+    for m in [Method::Bilinear, Method::BilinearPrewarp] {
+        let sys = System::from_lti(&g1, 100e3, m).unwrap();
+        let mut st = sys.state();
+        let mut y = 0.0;
+        // 8 s = 35 time constants of the 0.7 Hz pole
+        for _ in 0..800_000 {
+            y = sys.step(&mut st, 1.0);
+        }
+        assert!((y / want - 1.0).abs() < 1e-11, "{m:?}: {y} vs {want}");
+    }
 }

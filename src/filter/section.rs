@@ -3,20 +3,16 @@
 use super::bilinear::{DRoot, DZpk};
 use num_complex::Complex64;
 
-/// One digital section.
+/// One digital section with unit leading coefficient (the cascade's gain is applied once, at
+/// its input, so the chain of section outputs is a chain of additions).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Section {
-    /// `H = d + k z^-1 / (1 - (1 - e) z^-1)`, run as `y = d u + x`, `x' = x + (k u - e x)`.
-    /// With pole `1 - e` and zero `1 - delta`: `d = g`, `k = g (delta - e)`.
-    First { d: f64, k: f64, e: f64 },
-    /// `(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`, transposed direct form II.
-    Second {
-        b0: f64,
-        b1: f64,
-        b2: f64,
-        a1: f64,
-        a2: f64,
-    },
+    /// `H = 1 + k z^-1 / (1 - (1 - e) z^-1)`, run as `y = u + x`, `x' = x + (k u - e x)`.
+    /// With pole `1 - e` and zero `1 - delta`: `k = delta - e`.
+    First { k: f64, e: f64 },
+    /// `(1 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`, transposed direct form II:
+    /// `y = u + s1`, `s1' = b1 u - a1 y + s2`, `s2' = b2 u - a2 y`.
+    Second { b1: f64, b2: f64, a1: f64, a2: f64 },
 }
 
 impl Section {
@@ -27,35 +23,13 @@ impl Section {
         }
     }
 
-    pub fn feedthrough(&self) -> f64 {
-        match *self {
-            Section::First { d, .. } => d,
-            Section::Second { b0, .. } => b0,
-        }
-    }
-
-    /// Scales the section's response by `g`.
-    pub fn scale(&mut self, g: f64) {
-        match self {
-            Section::First { d, k, .. } => {
-                *d *= g;
-                *k *= g;
-            }
-            Section::Second { b0, b1, b2, .. } => {
-                *b0 *= g;
-                *b1 *= g;
-                *b2 *= g;
-            }
-        }
-    }
-
     /// Response given `zm1 = z - 1` (accurate) and `w = z^-1`.
     pub fn response(&self, zm1: Complex64, w: Complex64) -> Complex64 {
         match *self {
-            // (d (z - 1) + (d e + k)) / (z - 1 + e): no cancellation for zeros near z = 1.
-            Section::First { d, k, e } => (d * zm1 + (d * e + k)) / (zm1 + e),
-            Section::Second { b0, b1, b2, a1, a2 } => {
-                (b0 + w * (b1 + w * b2)) / (1.0 + w * (a1 + w * a2))
+            // (z - 1 + (e + k)) / (z - 1 + e): no cancellation for zeros near z = 1.
+            Section::First { k, e } => (zm1 + (e + k)) / (zm1 + e),
+            Section::Second { b1, b2, a1, a2 } => {
+                (1.0 + w * (b1 + w * b2)) / (1.0 + w * (a1 + w * a2))
             }
         }
     }
@@ -87,7 +61,6 @@ fn quad_two(r1: &DRoot, r2: &DRoot) -> (f64, f64) {
 
 fn biquad(num: (f64, f64), den: (f64, f64)) -> Section {
     Section::Second {
-        b0: 1.0,
         b1: num.0,
         b2: num.1,
         a1: den.0,
@@ -96,9 +69,8 @@ fn biquad(num: (f64, f64), den: (f64, f64)) -> Section {
 }
 
 /// Splits a discrete zpk into sections: poles closest to the unit circle are paired first with
-/// their nearest zeros, and the sections are ordered with those poles last. The zpk's gain is
-/// folded into the first section. Returns the sections and the gain left over when there are
-/// no sections at all.
+/// their nearest zeros, and the sections are ordered with those poles last. Returns the
+/// sections (unit leading coefficients) and the zpk's gain.
 pub(crate) fn split(dz: DZpk) -> (Vec<Section>, f64) {
     let DZpk {
         gain,
@@ -136,23 +108,9 @@ pub(crate) fn split(dz: DZpk) -> (Vec<Section>, f64) {
         let i = nearest(&zeros_real, p).unwrap_or(0);
         let z = zeros_real.swap_remove(i);
         let (e, delta) = (p.eps.re, z.eps.re);
-        out.push((
-            p.closeness(),
-            Section::First {
-                d: 1.0,
-                k: delta - e,
-                e,
-            },
-        ));
+        out.push((p.closeness(), Section::First { k: delta - e, e }));
     }
     // Far from the unit circle first, closest last.
     out.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut secs: Vec<Section> = out.into_iter().map(|(_, s)| s).collect();
-    match secs.first_mut() {
-        Some(s) => {
-            s.scale(gain);
-            (secs, 1.0)
-        }
-        None => (secs, gain),
-    }
+    (out.into_iter().map(|(_, s)| s).collect(), gain)
 }

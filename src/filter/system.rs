@@ -13,8 +13,8 @@ use std::f64::consts::PI;
 enum Node {
     /// A pure gain (no state).
     Gain(f64),
-    /// Sections in series.
-    Cascade(Vec<Section>),
+    /// `g` times sections in series (unit leading coefficients).
+    Cascade { g: f64, secs: Vec<Section> },
     /// Children in series, with their state lengths.
     Series(Vec<(Node, usize)>),
     /// Children in parallel (outputs summed), with their state lengths.
@@ -32,7 +32,7 @@ impl Node {
     fn state_len(&self) -> usize {
         match self {
             Node::Gain(_) => 0,
-            Node::Cascade(v) => v.iter().map(|s| s.order()).sum(),
+            Node::Cascade { secs, .. } => secs.iter().map(|s| s.order()).sum(),
             Node::Series(v) | Node::Parallel(v) => v.iter().map(|c| c.1).sum(),
             Node::Bank { k, .. } => k.len(),
         }
@@ -41,7 +41,7 @@ impl Node {
     fn feedthrough(&self) -> f64 {
         match self {
             Node::Gain(g) => *g,
-            Node::Cascade(v) => v.iter().map(|s| s.feedthrough()).product(),
+            Node::Cascade { g, .. } => *g,
             Node::Series(v) => v.iter().map(|c| c.0.feedthrough()).product(),
             Node::Parallel(v) => v.iter().map(|c| c.0.feedthrough()).sum(),
             Node::Bank { d_sum, .. } => *d_sum,
@@ -52,20 +52,12 @@ impl Node {
     fn peek(&self, x: &[f64], u: f64) -> f64 {
         match self {
             Node::Gain(g) => g * u,
-            Node::Cascade(v) => {
-                let mut y = u;
+            Node::Cascade { g, secs } => {
+                let mut y = g * u;
                 let mut i = 0;
-                for s in v {
-                    match *s {
-                        Section::First { d, .. } => {
-                            y = d * y + x[i];
-                            i += 1;
-                        }
-                        Section::Second { b0, .. } => {
-                            y = b0 * y + x[i];
-                            i += 2;
-                        }
-                    }
+                for s in secs {
+                    y += x[i];
+                    i += s.order();
                 }
                 y
             }
@@ -87,7 +79,7 @@ impl Node {
                 }
                 y
             }
-            Node::Bank { d_sum, .. } => d_sum * u + x.iter().sum::<f64>(),
+            Node::Bank { d_sum, .. } => d_sum * u + sum4(x),
         }
     }
 
@@ -95,7 +87,7 @@ impl Node {
     fn step(&self, x: &mut [f64], u: f64) -> f64 {
         match self {
             Node::Gain(g) => g * u,
-            Node::Cascade(v) => cascade_step(v, x, u),
+            Node::Cascade { g, secs } => cascade_step(*g, secs, x, u),
             Node::Series(v) => {
                 let mut y = u;
                 let mut rest = x;
@@ -119,10 +111,9 @@ impl Node {
             Node::Bank { d_sum, k, e } => {
                 let n = k.len().min(e.len()).min(x.len());
                 let (x, k, e) = (&mut x[..n], &k[..n], &e[..n]);
-                let mut acc = 0.0;
+                let acc = sum4(x);
                 for i in 0..n {
                     let xi = x[i];
-                    acc += xi;
                     x[i] = xi + (k[i] * u - e[i] * xi);
                 }
                 d_sum * u + acc
@@ -133,7 +124,11 @@ impl Node {
     fn response(&self, zm1: Complex64, w: Complex64) -> Complex64 {
         match self {
             Node::Gain(g) => Complex64::new(*g, 0.0),
-            Node::Cascade(v) => v.iter().map(|s| s.response(zm1, w)).product(),
+            Node::Cascade { g, secs } => secs
+                .iter()
+                .map(|s| s.response(zm1, w))
+                .product::<Complex64>()
+                .scale(*g),
             Node::Series(v) => v.iter().map(|c| c.0.response(zm1, w)).product(),
             Node::Parallel(v) => v.iter().map(|c| c.0.response(zm1, w)).sum(),
             Node::Bank { d_sum, k, e } => {
@@ -150,7 +145,7 @@ impl Node {
     fn sections(&self) -> usize {
         match self {
             Node::Gain(_) => 0,
-            Node::Cascade(v) => v.len(),
+            Node::Cascade { secs, .. } => secs.len(),
             Node::Series(v) | Node::Parallel(v) => v.iter().map(|c| c.0.sections()).sum(),
             Node::Bank { k, .. } => k.len(),
         }
@@ -158,20 +153,20 @@ impl Node {
 }
 
 #[inline]
-fn cascade_step(v: &[Section], x: &mut [f64], u: f64) -> f64 {
-    let mut y = u;
+fn cascade_step(g: f64, secs: &[Section], x: &mut [f64], u: f64) -> f64 {
+    let mut y = g * u;
     let mut i = 0;
-    for s in v {
+    for s in secs {
         match *s {
-            Section::First { d, k, e } => {
+            Section::First { k, e } => {
                 let xi = x[i];
-                let out = d * y + xi;
+                let out = y + xi;
                 x[i] = xi + (k * y - e * xi);
                 y = out;
                 i += 1;
             }
-            Section::Second { b0, b1, b2, a1, a2 } => {
-                let out = b0 * y + x[i];
+            Section::Second { b1, b2, a1, a2 } => {
+                let out = y + x[i];
                 x[i] = b1 * y - a1 * out + x[i + 1];
                 x[i + 1] = b2 * y - a2 * out;
                 y = out;
@@ -180,6 +175,40 @@ fn cascade_step(v: &[Section], x: &mut [f64], u: f64) -> f64 {
         }
     }
     y
+}
+
+/// Dot product with four independent accumulators (short latency chains, vectorises).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for j in 0..4 {
+            acc[j] += x[j] * y[j];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
+/// Sum with four independent accumulators.
+#[inline]
+fn sum4(a: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let c = a.chunks_exact(4);
+    let tail: f64 = c.remainder().iter().sum();
+    for x in c {
+        for j in 0..4 {
+            acc[j] += x[j];
+        }
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }
 
 /// Wraps a node with its state length.
@@ -227,7 +256,7 @@ fn zpk_node(
     Ok(if secs.is_empty() {
         Node::Gain(g)
     } else {
-        Node::Cascade(secs)
+        Node::Cascade { g, secs }
     })
 }
 
@@ -279,7 +308,7 @@ fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str) -> Result<Node> {
     // A bank of gains and single first-order sections runs as arrays.
     let simple = kids.iter().all(|n| match n {
         Node::Gain(_) => true,
-        Node::Cascade(s) => s.len() == 1 && s[0].order() == 1,
+        Node::Cascade { secs, .. } => secs.len() == 1 && secs[0].order() == 1,
         _ => false,
     });
     if simple {
@@ -287,10 +316,11 @@ fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str) -> Result<Node> {
         for n in &kids {
             match n {
                 Node::Gain(g) => d_sum += g,
-                Node::Cascade(s) => {
-                    if let Section::First { d, k: kk, e: ee } = s[0] {
-                        d_sum += d;
-                        k.push(kk);
+                Node::Cascade { g, secs } => {
+                    if let Section::First { k: kk, e: ee } = secs[0] {
+                        // g (1 + kk z^-1/(..)): the state scales by g.
+                        d_sum += g;
+                        k.push(g * kk);
                         e.push(ee);
                     }
                 }
@@ -327,6 +357,8 @@ pub struct System {
     fs: f64,
     d: f64,
     len: usize,
+    /// The output is linear in the state: `free_output = sum c_i x_i` (no serial chain).
+    c: Vec<f64>,
 }
 
 /// The mutable state of a [`System`] (all zeros when created).
@@ -378,11 +410,23 @@ impl System {
             }
         }
         let root = build(lti, fs, method, origin)?;
+        let len = root.state_len();
+        // Probe the output's weight on each state variable.
+        let mut unit = vec![0.0; len];
+        let c = (0..len)
+            .map(|i| {
+                unit[i] = 1.0;
+                let ci = root.peek(&unit, 0.0);
+                unit[i] = 0.0;
+                ci
+            })
+            .collect();
         Ok(System {
             d: root.feedthrough(),
-            len: root.state_len(),
+            len,
             root,
             fs,
+            c,
         })
     }
 
@@ -402,7 +446,7 @@ impl System {
     /// The output `y[n]` if `u[n] = 0`, without changing the state.
     #[inline]
     pub fn free_output(&self, st: &SystemState) -> f64 {
-        self.root.peek(&st.x, 0.0)
+        dot(&self.c, &st.x)
     }
 
     /// One sample: returns `y[n] = d u[n] + free_output` and advances the state.
@@ -410,7 +454,7 @@ impl System {
     pub fn step(&self, st: &mut SystemState, u: f64) -> f64 {
         match &self.root {
             // The common case (one cascade) without the recursion.
-            Node::Cascade(v) => cascade_step(v, &mut st.x, u),
+            Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
             n => n.step(&mut st.x, u),
         }
     }

@@ -1,0 +1,135 @@
+//! Filter and noise benchmarks (divan). Run with `cargo bench --bench filter`.
+//! Each benchmark processes a block; divide the reported time by the block length (the
+//! `items` throughput line shows it directly).
+
+use armlock::filter::{Decimator, Method, System};
+use armlock::lti::Lti;
+use armlock::noise::{gaussian, stream_rng, PowerLawNoise};
+use divan::counter::ItemsCount;
+use divan::{black_box, Bencher};
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+const BLOCK: usize = 100_000;
+
+fn zpk_hz(k: f64, zeros: &[f64], poles: &[f64]) -> Lti {
+    let r = |v: &[f64]| {
+        v.iter()
+            .map(|f| Complex64::new(-2.0 * PI * f, 0.0))
+            .collect()
+    };
+    Lti::Zpk {
+        k,
+        zeros: r(zeros),
+        poles: r(poles),
+    }
+}
+
+/// The grace-fo master controller (MODEL.md Table II, stage 1's first pole at 0.7 Hz).
+fn master() -> Lti {
+    let g1 = zpk_hz(1.0, &[0.1, 100.0], &[0.7, 3.0]);
+    let k3 = [
+        99.0, 147.0, 218.0, 323.0, 480.0, 713.0, 1.06e3, 1.57e3, 2.33e3,
+    ];
+    let p3 = [
+        50.0, 105.0, 221.0, 463.0, 972.0, 2.04e3, 4.29e3, 9.01e3, 1.89e4,
+    ];
+    let mut par = vec![zpk_hz(251.0, &[], &[1.0])];
+    par.extend(k3.iter().zip(p3).map(|(k, p)| zpk_hz(*k, &[], &[p])));
+    let g5 = zpk_hz(1.0, &[0.0], &[]);
+    Lti::Product(vec![
+        Lti::gain(3.0),
+        g1.clone(),
+        g1,
+        Lti::Sum(par),
+        zpk_hz(1.0, &[], &[3e-3, 3e-3]),
+        g5.clone(),
+        g5,
+    ])
+}
+
+fn main() {
+    divan::main();
+}
+
+/// grace-fo master controller, one `step` per sample at 100 kHz.
+#[divan::bench]
+fn master_controller_step(b: Bencher) {
+    let sys = System::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
+    let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
+    let mut st = sys.state();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for &u in &input {
+            acc += sys.step(&mut st, u);
+        }
+        black_box(acc)
+    });
+}
+
+/// `free_output` then `step` (what a model solving an algebraic loop does).
+#[divan::bench]
+fn master_controller_free_output_and_step(b: Bencher) {
+    let sys = System::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
+    let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
+    let mut st = sys.state();
+    let d = sys.feedthrough();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for &u in &input {
+            let f = sys.free_output(&st);
+            acc += d * u + f;
+            acc += sys.step(&mut st, u);
+        }
+        black_box(acc)
+    });
+}
+
+/// 8 channels 100 kHz -> 10 Hz, one `push` per input frame.
+#[divan::bench]
+fn decimator_8ch_100k_to_10(b: Bencher) {
+    let dec = Decimator::new(100e3, 10.0).unwrap();
+    let mut st = dec.state(8);
+    let frames: Vec<[f64; 8]> = (0..BLOCK)
+        .map(|i| {
+            let x = i as f64;
+            [x, x.sin(), x.cos(), 1.0, -x, 0.5 * x, (0.1 * x).sin(), 2.0]
+        })
+        .collect();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for f in &frames {
+            if let Some(y) = dec.push(&mut st, f) {
+                acc += y[0];
+            }
+        }
+        black_box(acc)
+    });
+}
+
+/// One sample of the free-running laser noise (random walk of frequency) at 100 kHz.
+#[divan::bench]
+fn power_law_noise_sample(b: Bencher) {
+    let src = PowerLawNoise::new(40e3, -1, 100e3).unwrap();
+    let mut st = src.state(stream_rng(1, 0));
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for _ in 0..BLOCK {
+            acc += src.sample(&mut st);
+        }
+        black_box(acc)
+    });
+}
+
+/// One standard normal draw (Xoshiro256++ + Ziggurat).
+#[divan::bench]
+fn gaussian_draw(b: Bencher) {
+    let mut rng = stream_rng(1, 0);
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for _ in 0..BLOCK {
+            acc += gaussian(&mut rng);
+        }
+        black_box(acc)
+    });
+}
