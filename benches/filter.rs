@@ -133,3 +133,51 @@ fn gaussian_draw(b: Bencher) {
         black_box(acc)
     });
 }
+
+/// Diagnostics: the master controller's series part alone (6 first-order sections).
+#[divan::bench]
+fn master_series_part_step(b: Bencher) {
+    let g1 = zpk_hz(1.0, &[0.1, 100.0], &[0.7, 3.0]);
+    let g5 = zpk_hz(1.0, &[0.0], &[]);
+    let lti = Lti::Product(vec![
+        Lti::gain(3.0),
+        g1.clone(),
+        g1,
+        zpk_hz(1.0, &[], &[3e-3, 3e-3]),
+        g5.clone(),
+        g5,
+    ]);
+    let sys = System::from_lti(&lti, 100e3, Method::Bilinear).unwrap();
+    let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
+    let mut st = sys.state();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for &u in &input {
+            acc += sys.step(&mut st, u);
+        }
+        black_box(acc)
+    });
+}
+
+/// Diagnostics: the master controller's parallel bank alone (stages 2 + 3, 10 branches).
+#[divan::bench]
+fn master_bank_step(b: Bencher) {
+    let k3 = [
+        99.0, 147.0, 218.0, 323.0, 480.0, 713.0, 1.06e3, 1.57e3, 2.33e3,
+    ];
+    let p3 = [
+        50.0, 105.0, 221.0, 463.0, 972.0, 2.04e3, 4.29e3, 9.01e3, 1.89e4,
+    ];
+    let mut par = vec![zpk_hz(251.0, &[], &[1.0])];
+    par.extend(k3.iter().zip(p3).map(|(k, p)| zpk_hz(*k, &[], &[p])));
+    let sys = System::from_lti(&Lti::Sum(par), 100e3, Method::Bilinear).unwrap();
+    let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
+    let mut st = sys.state();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for &u in &input {
+            acc += sys.step(&mut st, u);
+        }
+        black_box(acc)
+    });
+}

@@ -114,7 +114,7 @@ impl Node {
                 let acc = sum4(x);
                 for i in 0..n {
                     let xi = x[i];
-                    x[i] = xi + (k[i] * u - e[i] * xi);
+                    x[i] = (xi + k[i] * u) - e[i] * xi;
                 }
                 d_sum * u + acc
             }
@@ -161,7 +161,7 @@ fn cascade_step(g: f64, secs: &[Section], x: &mut [f64], u: f64) -> f64 {
             Section::First { k, e } => {
                 let xi = x[i];
                 let out = y + xi;
-                x[i] = xi + (k * y - e * xi);
+                x[i] = (xi + k * y) - e * xi;
                 y = out;
                 i += 1;
             }
