@@ -69,26 +69,22 @@ struct StageState {
     out: Vec<f64>,
     /// Input phase within the current block (0..r).
     p: usize,
-    /// Row of the output completed at the end of the current block.
-    q: usize,
 }
 
 impl Stage {
     /// Adds one input frame; returns true when `st.out` holds a new output frame.
+    ///
+    /// Row `j` of the accumulators holds the output `j` blocks ahead, so an input is a rank-1
+    /// update of all rows with this phase's coefficients; at the end of a block row 0 is
+    /// emitted and the rows shift down by one (once per `r` inputs).
     #[inline]
     fn push(&self, st: &mut StageState, x: &[f64]) -> bool {
         let c = st.out.len();
         let m = self.m;
         let coef = &self.coef[st.p * m..st.p * m + m];
-        let mut row = st.q;
-        for &h in coef {
-            let acc = &mut st.acc[row * c..row * c + c];
+        for (acc, &h) in st.acc.chunks_exact_mut(c).zip(coef) {
             for (a, &v) in acc.iter_mut().zip(x) {
                 *a += h * v;
-            }
-            row += 1;
-            if row == m {
-                row = 0;
             }
         }
         st.p += 1;
@@ -96,13 +92,10 @@ impl Stage {
             return false;
         }
         st.p = 0;
-        let acc = &mut st.acc[st.q * c..st.q * c + c];
-        st.out.copy_from_slice(acc);
-        acc.fill(0.0);
-        st.q += 1;
-        if st.q == m {
-            st.q = 0;
-        }
+        st.out.copy_from_slice(&st.acc[..c]);
+        st.acc.copy_within(c.., 0);
+        let n = st.acc.len();
+        st.acc[n - c..].fill(0.0);
         true
     }
 }
@@ -350,7 +343,6 @@ impl Decimator {
                     acc: vec![0.0; s.m * channels],
                     out: vec![0.0; channels],
                     p: 0,
-                    q: 0,
                 })
                 .collect(),
             out: vec![0.0; channels],
