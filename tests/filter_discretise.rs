@@ -358,7 +358,7 @@ fn bad_input_gives_clear_errors() {
     let improper = zpk_hz(1.0, &[0.0, 1.0], &[3.0]);
     let e = System::from_lti(&improper, 1e3, Method::Bilinear).unwrap_err();
     assert_eq!(e.exit_code(), 2);
-    assert!(e.to_string().contains("2 zeros but only 1 poles"), "{e}");
+    assert!(e.to_string().contains("1 more zeros than poles"), "{e}");
     let e = System::from_lti(&pole(1.0), 0.0, Method::Bilinear).unwrap_err();
     assert!(e.to_string().contains("sample rate"), "{e}");
     let e = System::from_lti(&pole(1.0), 1e3, Method::PrewarpAt(600.0)).unwrap_err();
@@ -372,9 +372,32 @@ fn bad_input_gives_clear_errors() {
     assert!(e.to_string().contains("conjugate"), "{e}");
     // the series part of G_m with the differentiators but without stage 4: improper
     let g5 = zpk_hz(1.0, &[0.0], &[]);
-    let e =
-        System::from_lti(&Lti::Product(vec![g5.clone(), g5]), 1e3, Method::Bilinear).unwrap_err();
+    let e = System::from_lti(
+        &Lti::Product(vec![g5.clone(), g5.clone()]),
+        1e3,
+        Method::Bilinear,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("proper"), "{e}");
+    // a parallel bank with a biproper branch cannot supply the pole a differentiator needs
+    let e = System::from_lti(
+        &Lti::Product(vec![g5.clone(), Lti::Sum(vec![pole(3.0), Lti::gain(1.0)])]),
+        1e3,
+        Method::Bilinear,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("proper"), "{e}");
+    // an improper branch of a sum
+    let e = System::from_lti(
+        &Lti::Product(vec![
+            zpk_hz(1.0, &[], &[1.0, 2.0]),
+            Lti::Sum(vec![pole(3.0), g5]),
+        ]),
+        1e3,
+        Method::Bilinear,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("branch 1"), "{e}");
 }
 
 fn structures() -> Vec<(&'static str, System)> {
@@ -402,6 +425,18 @@ fn structures() -> Vec<(&'static str, System)> {
                     Lti::Product(vec![pole(5.0), cplx.clone()]),
                     pole(30.0),
                     Lti::gain(-0.3),
+                ]),
+                1e3,
+                Method::Bilinear,
+            )
+            .unwrap(),
+        ),
+        (
+            "differentiator into bank",
+            System::from_lti(
+                &Lti::Product(vec![
+                    zpk_hz(1.0, &[0.0], &[]),
+                    Lti::Sum(vec![pole(30.0), pole(70.0)]),
                 ]),
                 1e3,
                 Method::Bilinear,
@@ -506,4 +541,37 @@ fn time_domain_dc_gain_through_poles_near_z_one_is_exact() {
         }
         assert!((y / want - 1.0).abs() < 1e-11, "{m:?}: {y} vs {want}");
     }
+}
+
+#[test]
+fn a_differentiator_may_take_its_pole_from_a_parallel_bank() {
+    // s * (w1/(s + w1) + w2/(s + w2)): the series part (s) is improper, the bank strictly
+    // proper; the (1 + z^-1) factors cancel exactly and the result is causal and proper.
+    let s = zpk_hz(1.0, &[0.0], &[]);
+    let lti = Lti::Product(vec![s, Lti::Sum(vec![pole(30.0), pole(70.0)])]);
+    let fs = 1e3;
+    let freqs = logspace(-2.0, 2.6, 100);
+    check_within_bound(&lti, fs, Method::Bilinear, &freqs);
+    check_within_bound(&lti, fs, Method::BilinearPrewarp, &freqs);
+    let sys = System::from_lti(&lti, fs, Method::Bilinear).unwrap();
+    // impulse response decays (no pole left at z = -1) and matches response_hz
+    let h = impulse(&sys, 4000);
+    assert!(h[3000..].iter().all(|v| v.abs() < 1e-12));
+    for f in [1.0, 50.0, 300.0] {
+        let th = 2.0 * PI * f / fs;
+        let dft: Complex64 = h
+            .iter()
+            .enumerate()
+            .map(|(n, v)| v * Complex64::from_polar(1.0, -th * n as f64))
+            .sum();
+        assert!((dft - sys.response_hz(f)).norm() < 1e-9 * dft.norm());
+    }
+    // and the feedthrough identity holds
+    let mut st = sys.state();
+    for (i, x) in st.as_mut_slice().iter_mut().enumerate() {
+        *x = (i as f64 + 0.5).sin();
+    }
+    let f = sys.free_output(&st);
+    let y = sys.step(&mut st, 0.7);
+    assert!((y - (sys.feedthrough() * 0.7 + f)).abs() < 1e-12 * (y.abs() + 1.0));
 }

@@ -94,8 +94,20 @@ fn split_roots(
     Ok((real, upper))
 }
 
+/// The root at `z = 0` (a pure delay factor `1 - 0 z^-1 = 1`).
+const ORIGIN: DRoot = DRoot {
+    eps: Complex64 { re: 1.0, im: 0.0 },
+};
+
 /// Bilinear transform of a continuous zpk `k prod(s - z)/prod(s - p)` (rad/s) at `fs`.
-/// The zpk must be proper; excess poles give zeros at `z = -1`.
+///
+/// Each excess pole contributes a factor `(1 + z^-1)` (a zero at `z = -1`), each excess zero a
+/// factor `1/(1 + z^-1)`. A zpk with `m` excess zeros is accepted only when the caller moves
+/// `m` factors `(1 + z^-1)` in from other series stages (`excess_zeros_ok >= m`): its own
+/// factors `1/(1 + z^-1)` are then dropped (padded with poles at `z = 0`, which in `z^-1` form
+/// is just an FIR numerator). `strip` factors `(1 + z^-1)` of its excess poles are removed the
+/// same way (moved out to cancel another stage's excess zeros): those zeros go to `z = 0`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn discretise_zpk(
     k: f64,
     zeros: &[Complex64],
@@ -103,21 +115,32 @@ pub(crate) fn discretise_zpk(
     fs: f64,
     method: Method,
     origin: &str,
+    excess_zeros_ok: usize,
+    strip: usize,
 ) -> Result<DZpk> {
     if !k.is_finite() {
         return Err(Error::input(origin, format!("gain {k} is not finite")));
     }
-    if zeros.len() > poles.len() {
+    let (nz, np) = (zeros.len(), poles.len());
+    if nz > np + excess_zeros_ok {
         return Err(Error::input(
             origin,
             format!(
-                "the series part of this product has {} zeros but only {} poles: its combined \
-                 zero-pole-gain stages must be proper (a differentiator needs poles from the \
-                 other series stages, not from parallel branches)",
-                zeros.len(),
-                poles.len()
+                "{nz} zeros but only {np} poles{}: the system must be proper (a \
+                 differentiator needs poles from other stages in series with it)",
+                if excess_zeros_ok > 0 {
+                    format!(" and {excess_zeros_ok} excess poles in series")
+                } else {
+                    String::new()
+                }
             ),
         ));
+    }
+    if strip > np.saturating_sub(nz) {
+        return Err(Error::failed(format!(
+            "{origin}: internal: cannot move {strip} factors (1 + z^-1) out of a stage with \
+             {nz} zeros and {np} poles"
+        )));
     }
     let (zr, zc) = split_roots(zeros, "zeros", origin)?;
     let (pr, pc) = split_roots(poles, "poles", origin)?;
@@ -161,9 +184,14 @@ pub(crate) fn discretise_zpk(
         map(a.conj(), false)?;
         poles_cplx.push(r);
     }
-    for _ in zeros.len()..poles.len() {
-        zeros_real.push(DRoot::MINUS_ONE);
+    for i in nz..np {
+        zeros_real.push(if i - nz < strip {
+            ORIGIN
+        } else {
+            DRoot::MINUS_ONE
+        });
     }
+    poles_real.extend(std::iter::repeat_n(ORIGIN, nz.saturating_sub(np)));
     Ok(DZpk {
         gain: gain.re,
         zeros_real,

@@ -243,6 +243,7 @@ fn gather<'a>(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn zpk_node(
     k: f64,
     zeros: &[Complex64],
@@ -250,8 +251,10 @@ fn zpk_node(
     fs: f64,
     method: Method,
     origin: &str,
+    excess_zeros_ok: usize,
+    strip: usize,
 ) -> Result<Node> {
-    let dz = discretise_zpk(k, zeros, poles, fs, method, origin)?;
+    let dz = discretise_zpk(k, zeros, poles, fs, method, origin, excess_zeros_ok, strip)?;
     let (secs, g) = split(dz);
     Ok(if secs.is_empty() {
         Node::Gain(g)
@@ -260,13 +263,65 @@ fn zpk_node(
     })
 }
 
-fn build(lti: &Lti, fs: f64, method: Method, origin: &str) -> Result<Node> {
+/// Relative degree (poles minus zeros) of a node as discretised: the number of factors
+/// `(1 + z^-1)` its discrete response carries (negative: `1/(1 + z^-1)` factors).
+fn rel_degree(lti: &Lti) -> i64 {
     match lti {
-        Lti::Zpk { k, zeros, poles } => zpk_node(*k, zeros, poles, fs, method, origin),
+        Lti::Zpk { zeros, poles, .. } => poles.len() as i64 - zeros.len() as i64,
+        Lti::Sum(v) => {
+            let mut flat = Vec::new();
+            flatten_sum(v, &mut flat);
+            flat.iter().map(|b| rel_degree(b)).min().unwrap_or(0)
+        }
+        Lti::Product(v) => v.iter().map(rel_degree).sum(),
+    }
+}
+
+/// Builds the node for `lti` with `strip` factors `(1 + z^-1)` removed from its response
+/// (moved to cancel excess zeros elsewhere in a product); `rel_degree(lti) >= strip`.
+fn build(lti: &Lti, fs: f64, method: Method, origin: &str, strip: usize) -> Result<Node> {
+    match lti {
+        Lti::Zpk { k, zeros, poles } => zpk_node(*k, zeros, poles, fs, method, origin, 0, strip),
         Lti::Product(v) => {
             let (mut k, mut zeros, mut poles, mut sums) = (1.0, vec![], vec![], vec![]);
             gather(v, &mut k, &mut zeros, &mut poles, &mut sums);
-            let pure = zpk_node(k, &zeros, &poles, fs, method, origin)?;
+            // Excess zeros of the series part borrow (1 + z^-1) factors from the parallel
+            // banks' excess poles: (1 + z^-1)^-m (1 + z^-1)^m = 1 exactly, so both are
+            // dropped (the series part becomes an FIR-numerator stage, the banks lose m zeros
+            // at z = -1).
+            let p = poles.len() as i64 - zeros.len() as i64;
+            let own_strip = (strip as i64).min(p.max(0)) as usize;
+            let mut need = (-p).max(0) as usize + (strip - own_strip);
+            let mut sum_strip = Vec::with_capacity(sums.len());
+            for s in &sums {
+                let avail = rel_degree(&Lti::Sum(s.to_vec())).max(0) as usize;
+                let take = avail.min(need);
+                sum_strip.push(take);
+                need -= take;
+            }
+            if need > 0 {
+                return Err(Error::input(
+                    origin,
+                    format!(
+                        "improper product: its series part has {} zeros and {} poles and its \
+                         parallel stages cannot supply the missing {} pole(s): the system must \
+                         be proper",
+                        zeros.len(),
+                        poles.len(),
+                        need
+                    ),
+                ));
+            }
+            let pure = zpk_node(
+                k,
+                &zeros,
+                &poles,
+                fs,
+                method,
+                origin,
+                (-p).max(0) as usize,
+                own_strip,
+            )?;
             if sums.is_empty() {
                 return Ok(pure);
             }
@@ -274,9 +329,9 @@ fn build(lti: &Lti, fs: f64, method: Method, origin: &str) -> Result<Node> {
             if !matches!(pure, Node::Gain(g) if g == 1.0) {
                 kids.push(child(pure));
             }
-            for (i, s) in sums.iter().enumerate() {
+            for (i, (s, st)) in sums.iter().zip(sum_strip).enumerate() {
                 let o = format!("{origin} > parallel stage {i}");
-                kids.push(child(build_sum(s, fs, method, &o)?));
+                kids.push(child(build_sum(s, fs, method, &o, st)?));
             }
             Ok(if kids.len() == 1 {
                 kids.pop().map(|c| c.0).unwrap_or(Node::Gain(1.0))
@@ -284,7 +339,7 @@ fn build(lti: &Lti, fs: f64, method: Method, origin: &str) -> Result<Node> {
                 Node::Series(kids)
             })
         }
-        Lti::Sum(v) => build_sum(v, fs, method, origin),
+        Lti::Sum(v) => build_sum(v, fs, method, origin, strip),
     }
 }
 
@@ -298,12 +353,20 @@ fn flatten_sum<'a>(v: &'a [Lti], out: &mut Vec<&'a Lti>) {
     }
 }
 
-fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str) -> Result<Node> {
+fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str, strip: usize) -> Result<Node> {
     let mut flat = Vec::new();
     flatten_sum(v, &mut flat);
     let mut kids = Vec::with_capacity(flat.len());
     for (i, b) in flat.iter().enumerate() {
-        kids.push(build(b, fs, method, &format!("{origin} > branch {i}"))?);
+        let o = format!("{origin} > branch {i}");
+        if rel_degree(b) < 0 {
+            return Err(Error::input(
+                &o,
+                "an improper parallel branch (more zeros than poles): each branch of a sum \
+                 must be proper on its own",
+            ));
+        }
+        kids.push(build(b, fs, method, &o, strip)?);
     }
     // A bank of gains and single first-order sections runs as arrays.
     let simple = kids.iter().all(|n| match n {
@@ -409,7 +472,17 @@ impl System {
                 ));
             }
         }
-        let root = build(lti, fs, method, origin)?;
+        if rel_degree(lti) < 0 {
+            return Err(Error::input(
+                origin,
+                format!(
+                    "improper system ({} more zeros than poles): a digital filter needs a \
+                     proper transfer function",
+                    -rel_degree(lti)
+                ),
+            ));
+        }
+        let root = build(lti, fs, method, origin, 0)?;
         let len = root.state_len();
         // Probe the output's weight on each state variable.
         let mut unit = vec![0.0; len];
