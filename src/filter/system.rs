@@ -83,17 +83,17 @@ impl Node {
         }
     }
 
+    /// One sample; leaves (gain, cascade, bank) are stepped inline, only nested series and
+    /// parallel nodes recurse.
     #[inline]
     fn step(&self, x: &mut [f64], u: f64) -> f64 {
         match self {
-            Node::Gain(g) => g * u,
-            Node::Cascade { g, secs } => cascade_step(*g, secs, x, u),
             Node::Series(v) => {
                 let mut y = u;
                 let mut rest = x;
                 for (c, n) in v {
                     let (mine, tail) = rest.split_at_mut(*n);
-                    y = c.step(mine, y);
+                    y = c.step_leaf(mine, y);
                     rest = tail;
                 }
                 y
@@ -103,11 +103,20 @@ impl Node {
                 let mut rest = x;
                 for (c, n) in v {
                     let (mine, tail) = rest.split_at_mut(*n);
-                    y += c.step(mine, u);
+                    y += c.step_leaf(mine, u);
                     rest = tail;
                 }
                 y
             }
+            leaf => leaf.step_leaf(x, u),
+        }
+    }
+
+    #[inline(always)]
+    fn step_leaf(&self, x: &mut [f64], u: f64) -> f64 {
+        match self {
+            Node::Gain(g) => g * u,
+            Node::Cascade { g, secs } => cascade_step(*g, secs, x, u),
             Node::Bank { d_sum, k, e } => {
                 let n = k.len().min(e.len()).min(x.len());
                 let (x, k, e) = (&mut x[..n], &k[..n], &e[..n]);
@@ -118,6 +127,7 @@ impl Node {
                 }
                 d_sum * u + acc
             }
+            nested => nested.step(x, u),
         }
     }
 
