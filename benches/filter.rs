@@ -181,3 +181,20 @@ fn master_bank_step(b: Bencher) {
         black_box(acc)
     });
 }
+
+/// Diagnostics: `free_output` alone (a dot product with the 16 states).
+#[divan::bench]
+fn master_controller_free_output(b: Bencher) {
+    let sys = System::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
+    let mut st = sys.state();
+    for i in 0..1000 {
+        sys.step(&mut st, (i as f64).sin());
+    }
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for _ in 0..BLOCK {
+            acc += sys.free_output(black_box(&st));
+        }
+        black_box(acc)
+    });
+}
