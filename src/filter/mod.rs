@@ -8,8 +8,10 @@
 //! [`System::from_lti`] maps an [`Lti`] tree to digital sections at a sample rate:
 //! - a `Product` gathers all its zpk leaves (recursively through nested products) into one zpk,
 //!   so that improper factors such as the differentiator `s^2` pair with poles of other
-//!   stages; that combined zpk must be proper. `Sum`s inside the product stay separate
-//!   parallel banks in series with it.
+//!   stages. `Sum`s inside the product stay separate parallel banks in series with it. If the
+//!   combined zpk alone is improper, its bilinear factors `1/(1 + z^-1)` cancel exactly against
+//!   the `(1 + z^-1)` factors of the banks' excess poles and both are dropped; the total must be
+//!   proper (else an [`crate::Error::Input`]).
 //! - a `Sum` keeps its branches parallel, each discretised on its own.
 //! - each root `a` (rad/s) is mapped with the bilinear substitution
 //!   `s -> c (z - 1)/(z + 1)`, where `c` depends on the [`Method`] and possibly on the root:
@@ -23,10 +25,12 @@
 //!
 //! # Sections
 //! Real poles become first-order sections in a "delta" state form
-//! `y = d u + x`, `x' = x + (k u - e x)` with `e = 1 - pole`: the coefficient `e` is computed
-//! directly from the continuous root (`e = -2a/(c - a)`), so poles very close to `z = 1` (the
-//! 3 mHz AC-coupling poles at 100 kHz have `e = 1.9e-7`) keep their full relative precision and
-//! the DC gain `d delta / e` is exact to rounding. A direct-form biquad would lose about half the
+//! `y = u + x`, `x' = (x + k u) - e x` with `e = 1 - pole` and `k = delta - e` (`delta = 1 - zero`):
+//! `e` and `delta` are computed directly from the continuous roots (`e = -2a/(c - a)`), so poles
+//! very close to `z = 1` (the 3 mHz AC-coupling poles at 100 kHz have `e = 1.9e-7`) keep their
+//! full relative precision and the DC gain `delta / e` is exact to rounding. Each cascade's gain
+//! multiplies its input once, so all sections have unit leading coefficient and the chain of
+//! section outputs is a chain of additions. A direct-form biquad would lose about half the
 //! digits of a repeated real pole there (root sensitivity `sqrt(eps)`). Complex pole pairs use
 //! transposed direct form II biquads. Zeros are paired with the nearest poles (poles closest to
 //! the unit circle first), and sections are ordered with the poles closest to the unit circle
