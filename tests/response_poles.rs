@@ -70,3 +70,35 @@ fn grace_fo_has_no_growing_pole() {
     let ps = growing_poles(&lp, 6);
     assert_eq!(ps.count(), 0, "{ps:?}");
 }
+
+#[test]
+fn extra_delay_beyond_the_delay_margin_destabilises_grace_fo() {
+    use armlock::response::{stability_margins, MarginSettings};
+    let lp0 = Loop::arm_locking(grace_fo(), TAU);
+    let m = stability_margins(&lp0, &MarginSettings::default());
+    let dm = m.min_delay_margin.unwrap();
+    let grid = frequency_grid(&GridSettings::default(), &lp0.nulls(1e5));
+    // Just below the smallest delay margin: still stable.
+    let below = lp0.clone().with_extra_delay(0.95 * dm.delay_margin_s);
+    assert!(nyquist(&below, &grid).unwrap().stable);
+    assert_eq!(growing_poles(&below, 6).count(), 0);
+    // Just above: a pair grows near that crossing (2.57 kHz), where |s| tau ~ 29 and the
+    // Pade seed is useless, so the roots must come from the axis seeds.
+    let t = 1.05 * dm.delay_margin_s;
+    let above = lp0.clone().with_extra_delay(t);
+    let v = nyquist(&above, &grid).unwrap();
+    assert_eq!(v.encirclements, 2);
+    let ps = growing_poles(&above, 6);
+    assert_eq!(ps.count(), 2, "{ps:?}");
+    for p in &ps.poles {
+        assert!(rel(p.f_hz, dm.f) < 0.05, "{p:?} vs crossing {}", dm.f);
+        let s = Complex64::new(p.re, p.im);
+        let l = grace_fo().eval(s) * (1.0 - (-s * TAU).exp()) * (-s * t).exp();
+        assert!((1.0 + l).norm() < 1e-8);
+    }
+    // Twice the margin: more pairs, and the two methods still agree.
+    let twice = lp0.with_extra_delay(2.0 * dm.delay_margin_s);
+    let v = nyquist(&twice, &grid).unwrap();
+    assert!(v.encirclements >= 4);
+    assert_eq!(growing_poles(&twice, 6).count(), v.encirclements as usize);
+}

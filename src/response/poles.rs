@@ -10,9 +10,13 @@
 //! coefficients, in a scaled variable `x = s / w0`). Every root with `Re s > 0` is then
 //! polished by Newton's method on the **exact** equation `1 + L(s) = 0` and kept only if it
 //! converges there with `Re s > 0`: the reported poles are roots of the exact equation, the
-//! approximation only seeds them. [`PoleSearch::approximation`] says which approximation seeded
-//! them; [`ClosedLoopPole::approx_valid`] whether the seed lay where it is accurate.
+//! approximation only seeds them. Where the approximation is poor (`|s| tau` large, e.g. a
+//! loop made unstable near its upper UGF by an extra delay) Newton is also started just right
+//! of every local minimum of `|1 + L|` below 1 on the axis. [`PoleSearch::approximation`] says
+//! how the roots were seeded; [`ClosedLoopPole::approx_valid`] whether a root came from the
+//! approximation where it is accurate.
 
+use super::grid::{frequency_grid, GridSettings};
 use super::{Arm, Loop};
 use crate::lti::Lti;
 use num_complex::Complex64;
@@ -34,7 +38,8 @@ pub struct ClosedLoopPole {
     pub efold_s: f64,
     /// `|1 + L(s)|` at the polished root.
     pub residual: f64,
-    /// Whether the seed lay where the rational approximation is accurate (`|s| tau <= 3`).
+    /// Whether the root was seeded by the rational approximation where it is accurate
+    /// (`|s| tau <= 3`); `false` for roots seeded elsewhere or from a minimum of `|1 + L|`.
     pub approx_valid: bool,
 }
 
@@ -96,14 +101,35 @@ pub fn growing_poles(lp: &Loop, pade_order: usize) -> PoleSearch {
         Arm::Unity => (one.clone(), one.clone()),
     };
     let chi = add(&mul(&mul(&d, &da), &qe), &mul(&mul(&n, &na), &qem));
-    let roots = aberth(&chi);
     let delay = lp.arm.tau().unwrap_or(0.0) + lp.extra_delay.abs();
-    let mut poles: Vec<ClosedLoopPole> = Vec::new();
-    for x in roots {
-        let s0 = x * w0;
-        if s0.re.is_nan() || s0.re <= 0.0 {
-            continue;
+    let mut seeds: Vec<(C, bool)> = aberth(&chi)
+        .into_iter()
+        .map(|x| x * w0)
+        .filter(|s0| s0.re > 0.0)
+        .map(|s0| (s0, s0.norm() * delay <= 3.0))
+        .collect();
+    // Extra seeds where the approximation is poor: just right of every local minimum of
+    // |1 + L| on the axis below 1 (a growing pole close to the axis makes one).
+    let grid = frequency_grid(
+        &GridSettings::default(),
+        &lp.nulls(GridSettings::default().f_max),
+    );
+    let d: Vec<f64> = grid
+        .iter()
+        .map(|&f| (1.0 + lp.open_loop(f)).norm())
+        .collect();
+    for i in 1..d.len().saturating_sub(1) {
+        if d[i] < 1.0 && d[i] <= d[i - 1] && d[i] <= d[i + 1] {
+            let w = 2.0 * PI * grid[i];
+            seeds.push((C::new(0.01 * w, w), false));
         }
+    }
+    // The system is real: every complex root's conjugate is a root too (axis seeds find only
+    // the upper one).
+    let conj: Vec<(C, bool)> = seeds.iter().map(|(s0, v)| (s0.conj(), *v)).collect();
+    seeds.extend(conj);
+    let mut poles: Vec<ClosedLoopPole> = Vec::new();
+    for (s0, valid) in seeds {
         if let Some(s) = newton_exact(lp, s0) {
             if s.re > 0.0 {
                 let dup = poles
@@ -116,7 +142,7 @@ pub fn growing_poles(lp: &Loop, pade_order: usize) -> PoleSearch {
                         f_hz: s.im.abs() / (2.0 * PI),
                         efold_s: 1.0 / s.re,
                         residual: (1.0 + lp.open_loop_s(s)).norm(),
-                        approx_valid: s0.norm() * delay <= 3.0,
+                        approx_valid: valid,
                     });
                 }
             }
@@ -125,8 +151,9 @@ pub fn growing_poles(lp: &Loop, pade_order: usize) -> PoleSearch {
     poles.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     let approximation = if delay > 0.0 {
         format!(
-            "each delay exp(-s tau) replaced by its [{m}/{m}] Pade approximant (accurate for |s| tau < 1); \
-             roots then polished by Newton on the exact equation 1 + L(s) = 0"
+            "each delay exp(-s tau) replaced by its [{m}/{m}] Pade approximant (accurate for |s| tau < 1), \
+             plus seeds at the minima of |1+L| on the axis; roots polished by Newton on the exact \
+             equation 1 + L(s) = 0"
         )
     } else {
         "none (rational loop; roots polished on 1 + L(s) = 0)".to_string()
