@@ -1,9 +1,227 @@
-//! (to be written)
+//! `armlock doppler`: ranging data through the paper's Doppler chain, with every stage saved.
 
-/// Arguments.
+use anyhow::Context;
+use armlock::link::doppler::{self, ChainConfig, ChainOutput, DopplerSummary};
+use armlock::link::readers::{FlagPolicy, Format, Kind, L1bQuantity, ReadOptions};
+use armlock::Error;
+use ndarray::Array1;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum FormatArg {
+    Auto,
+    Shipped,
+    Csv,
+    L1b,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum FlaggedArg {
+    Use,
+    Reject,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum QuantityArg {
+    Range,
+    RangeRate,
+}
+
+/// Arguments of `armlock doppler`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Ranging file: the shipped CSV layout, a CSV with a header, or a GRACE-FO L1B product
+    /// (KBR1B/LRI1B). Default: the embedded GRACE day 2010-07-27.
+    #[arg(long = "in", value_name = "FILE")]
+    input: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "armlock-doppler")]
+    out: PathBuf,
+    /// Input format.
+    #[arg(long, value_enum, default_value = "auto")]
+    format: FormatArg,
+    /// CSV: time column name.
+    #[arg(long, value_name = "NAME")]
+    time_col: Option<String>,
+    /// CSV: range column name.
+    #[arg(long, value_name = "NAME")]
+    range_col: Option<String>,
+    /// CSV: range-rate column name.
+    #[arg(long, value_name = "NAME")]
+    range_rate_col: Option<String>,
+    /// CSV: units for columns whose names carry none, e.g. `km` or `time=s,range=km`.
+    #[arg(long, value_name = "UNITS")]
+    units: Option<String>,
+    /// L1B: keep or reject records flagged as interpolated or phase breaks.
+    #[arg(long, value_enum, default_value = "use")]
+    flagged: FlaggedArg,
+    /// L1B: which quantity to use.
+    #[arg(long, value_enum, default_value = "range")]
+    l1b_quantity: QuantityArg,
+    /// Laser wavelength (nm).
+    #[arg(long, default_value_t = 1064.0)]
+    wavelength_nm: f64,
+    /// Chain rate (Hz).
+    #[arg(long, default_value_t = 10.0)]
+    rate_hz: f64,
+    /// FIR length.
+    #[arg(long, default_value_t = 128)]
+    fir_taps: usize,
+    /// FIR -6 dB frequency (Hz).
+    #[arg(long, default_value_t = 0.3)]
+    fir_cutoff_hz: f64,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("not yet implemented")
+/// Runs `armlock doppler`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let opts = ReadOptions {
+        format: match args.format {
+            FormatArg::Auto => Format::Auto,
+            FormatArg::Shipped => Format::Shipped,
+            FormatArg::Csv => Format::Csv,
+            FormatArg::L1b => Format::L1b,
+        },
+        time_col: args.time_col.clone(),
+        range_col: args.range_col.clone(),
+        range_rate_col: args.range_rate_col.clone(),
+        units: args.units.clone(),
+        flagged: match args.flagged {
+            FlaggedArg::Use => FlagPolicy::Use,
+            FlaggedArg::Reject => FlagPolicy::Reject,
+        },
+        l1b_quantity: match args.l1b_quantity {
+            QuantityArg::Range => L1bQuantity::Range,
+            QuantityArg::RangeRate => L1bQuantity::RangeRate,
+        },
+        ..ReadOptions::default()
+    };
+    let cfg = ChainConfig {
+        wavelength_m: args.wavelength_nm * 1e-9,
+        rate_hz: args.rate_hz,
+        fir_taps: args.fir_taps,
+        fir_cutoff_hz: args.fir_cutoff_hz,
+    };
+    let out = doppler::process(args.input.as_deref(), &opts, &cfg)?;
+    let summary = doppler::summarize(&out.series, out.data.report.median_step_s);
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    write_npz(&args.out.join("doppler.npz"), &out)?;
+    write_csv(&args.out.join("doppler.csv"), &out)?;
+    write_json(&args.out.join("summary.json"), &out, &summary)?;
+    print_summary(&out, &summary, &args.out);
+    Ok(())
+}
+
+fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut npz = ndarray_npy::NpzWriter::new(file);
+    let a = |v: &[f64]| Array1::from_vec(v.to_vec());
+    let grid =
+        |t0: f64, n: usize| -> Vec<f64> { (0..n).map(|k| t0 + k as f64 * o.series.dt).collect() };
+    let ow = &o.series.one_way_hz;
+    let rt: Vec<f64> = ow.iter().map(|v| 2.0 * v).collect();
+    let t_series = grid(o.t0_s, ow.len());
+    let t_raw = grid(o.raw_t0_s, o.doppler_raw_hz.len());
+    let mut add = |name: &str, v: &[f64]| {
+        npz.add_array(name, &a(v))
+            .with_context(|| format!("{}: writing array {name}", path.display()))
+    };
+    add("t", &t_series)?;
+    add("doppler_one_way", ow)?;
+    add("doppler_round_trip", &rt)?;
+    add("t_raw", &t_raw)?;
+    add("doppler_raw", &o.doppler_raw_hz)?;
+    add("t_input", &o.data.t_s)?;
+    match o.data.kind {
+        Kind::Range => {
+            add("range", &o.data.values)?;
+            add("t_range_rate", &o.rate_t_s)?;
+            add("range_rate", &o.range_rate_m_s)?;
+        }
+        Kind::RangeRate => {
+            add("range_rate", &o.data.values)?;
+        }
+    }
+    npz.finish()
+        .with_context(|| format!("{}: finishing npz", path.display()))?;
+    Ok(())
+}
+
+fn write_csv(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    let io = |e| Error::io(path, e);
+    writeln!(w, "t_s,doppler_one_way_hz,doppler_round_trip_hz").map_err(io)?;
+    for (k, v) in o.series.one_way_hz.iter().enumerate() {
+        let t = o.t0_s + k as f64 * o.series.dt;
+        writeln!(w, "{t:.3},{v:.6},{:.6}", 2.0 * v).map_err(io)?;
+    }
+    w.flush().map_err(io)?;
+    Ok(())
+}
+
+fn write_json(path: &Path, o: &ChainOutput, s: &DopplerSummary) -> anyhow::Result<()> {
+    let v = serde_json::json!({
+        "source": o.series.source,
+        "input": o.data.source,
+        "start_time": o.data.start_time,
+        "t0_s": o.t0_s,
+        "config": o.config,
+        "fir": {
+            "taps": o.fir.taps.len(),
+            "cutoff_hz": o.fir.cutoff_hz,
+            "group_delay_samples": o.fir.delay_samples(),
+            "trimmed": "the first and last taps-1 samples at the chain rate (no zero padding)",
+        },
+        "summary": s,
+        "reader": o.data.report,
+        "files": ["doppler.npz", "doppler.csv", "summary.json"],
+    });
+    let text = serde_json::to_string_pretty(&v)?;
+    std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
+    Ok(())
+}
+
+fn print_summary(o: &ChainOutput, s: &DopplerSummary, dir: &Path) {
+    let r = &o.data.report;
+    println!("Doppler chain: {}", o.series.source);
+    println!(
+        "  reader: {} — {} records ({} used, {} rejected), median step {} s",
+        r.format, r.records, r.used, r.rejected, r.median_step_s
+    );
+    for f in &r.flags {
+        println!(
+            "  flag bit {} ({:?}, {}): {} records{}",
+            f.bit,
+            f.class,
+            f.meaning,
+            f.count,
+            f.first_line
+                .map(|l| format!(", first at line {l}"))
+                .unwrap_or_default()
+        );
+    }
+    for n in &r.notes {
+        println!("  note: {n}");
+    }
+    println!(
+        "  series: {:.1} s at {} Hz (t = 0 is {:.1} s after the first record; FIR {} taps, -6 dB at {} Hz, edges trimmed)",
+        s.span_s, s.rate_hz, o.t0_s, o.fir.taps.len(), o.fir.cutoff_hz
+    );
+    println!(
+        "  round-trip Doppler: peak to peak {:.4} MHz, RMS {:.4} MHz, mean {:.4} MHz",
+        s.round_trip_p2p_hz / 1e6,
+        s.round_trip_rms_hz / 1e6,
+        s.round_trip_mean_hz / 1e6
+    );
+    match (s.dominant_period_s, s.dominant_amplitude_hz) {
+        (Some(p), Some(a)) => println!(
+            "  dominant period {:.1} s ({:.2} min), amplitude {:.4} MHz (round trip)",
+            p,
+            p / 60.0,
+            a / 1e6
+        ),
+        _ => println!("  dominant period: series too short"),
+    }
+    println!("  wrote {}", dir.display());
 }
