@@ -6,7 +6,7 @@
 //!    frequency; default lambda = 1064 nm);
 //! 3. a natural cubic spline brings slower data (the shipped day is 10 s) to the chain rate
 //!    (10 Hz); data already at 10 Hz pass unchanged, since a spline is exact at its knots;
-//! 4. a Bartlett-windowed sinc FIR low-pass (128 taps, -6 dB at 0.3 Hz, DC gain 1), applied
+//! 4. a Bartlett-windowed sinc FIR low-pass (128 taps, -6.02 dB at 0.3 Hz, DC gain 1), applied
 //!    only where it has full support: the first and last `taps - 1` samples are trimmed, not
 //!    padded. Its group delay `(taps - 1)/2` samples is compensated exactly: the spline grid is
 //!    offset by half a sample for an even tap count, so the filtered samples fall on whole
@@ -225,13 +225,39 @@ pub struct Fir {
 }
 
 impl Fir {
-    /// Windowed-sinc design like `scipy.signal.firwin(n, fc, window="bartlett", fs=fs)` and
-    /// MATLAB `fir1(n-1, 2*fc/fs, bartlett(n))`: ideal low-pass `2 fc/fs sinc(2 fc/fs (k - c))`,
-    /// `c = (n-1)/2`, times the Bartlett window `1 - |2k/(n-1) - 1|` (zero end points), scaled
-    /// to unit DC gain. The window-spectrum convolution puts the -6 dB point at `fc`.
+    /// The chain's low-pass: a Bartlett-windowed sinc ([`Fir::bartlett_sinc`]) whose design
+    /// frequency is tuned (bisection) so that the response is exactly -6.02 dB (amplitude 1/2)
+    /// at `cutoff_hz`. The plain windowed sinc designed at 0.3 Hz is -5.80 dB there (for 128
+    /// taps at 10 Hz); the tuned design frequency is 0.29806 Hz.
     pub fn bartlett_lowpass(n: usize, cutoff_hz: f64, fs: f64) -> Fir {
+        let at = |fd: f64| Fir::bartlett_sinc(n, fd, fs).amplitude(cutoff_hz) - 0.5;
+        let (mut lo, mut hi) = (0.5 * cutoff_hz, (1.5 * cutoff_hz).min(0.5 * fs));
+        if at(lo) > 0.0 || at(hi) < 0.0 {
+            // Too few taps to place -6 dB anywhere near the cutoff: keep the plain design.
+            let mut f = Fir::bartlett_sinc(n, cutoff_hz, fs);
+            f.cutoff_hz = cutoff_hz;
+            return f;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if at(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let mut f = Fir::bartlett_sinc(n, 0.5 * (lo + hi), fs);
+        f.cutoff_hz = cutoff_hz;
+        f
+    }
+
+    /// Plain windowed-sinc design, as `scipy.signal.firwin(n, fd, window="bartlett", fs=fs)`
+    /// and MATLAB `fir1(n-1, 2*fd/fs, bartlett(n))`: ideal low-pass `2 fd/fs sinc(2 fd/fs (k - c))`,
+    /// `c = (n-1)/2`, times the Bartlett window `1 - |2k/(n-1) - 1|` (zero end points), scaled
+    /// to unit DC gain. `cutoff_hz` of the result is `fd`.
+    pub fn bartlett_sinc(n: usize, fd: f64, fs: f64) -> Fir {
         let c = (n as f64 - 1.0) / 2.0;
-        let wc = 2.0 * cutoff_hz / fs;
+        let wc = 2.0 * fd / fs;
         let mut taps: Vec<f64> = (0..n)
             .map(|k| {
                 let x = k as f64 - c;
@@ -252,7 +278,7 @@ impl Fir {
         Fir {
             taps,
             fs,
-            cutoff_hz,
+            cutoff_hz: fd,
         }
     }
 
