@@ -1,0 +1,222 @@
+//! Spectral windows (periodic, as `scipy.signal.get_window(name, n)` with `fftbins=True`)
+//! and their figures of merit.
+
+use crate::{Error, Result};
+
+/// A data window for spectral estimation.
+///
+/// All windows are *periodic* (DFT-even): the `n`-point window is the first `n` points of
+/// the symmetric `n+1`-point window, exactly as scipy's `get_window` returns by default.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Window {
+    /// No window (boxcar). Strong leakage: only for periodic or very flat signals.
+    Rectangular,
+    /// Hann (raised cosine), scipy `'hann'`. The default.
+    #[default]
+    Hann,
+    /// Nuttall 4-term, continuous first derivative (scipy `'nuttall'`).
+    Nuttall4,
+    /// Blackman-Harris 4-term, 92 dB side lobes (scipy `'blackmanharris'`).
+    BlackmanHarris92,
+    /// Kaiser window with shape parameter `beta` (scipy `('kaiser', beta)`).
+    Kaiser(f64),
+}
+
+impl Window {
+    /// Parses `hann`, `rect`/`rectangular`/`boxcar`, `nuttall`/`nuttall4`,
+    /// `bh92`/`blackmanharris`/`blackman-harris-92`, `kaiser:BETA` (or `kaiser` = beta 9).
+    pub fn parse(s: &str) -> Result<Window> {
+        let l = s.trim().to_ascii_lowercase();
+        let w = match l.as_str() {
+            "hann" | "hanning" => Window::Hann,
+            "rect" | "rectangular" | "boxcar" | "none" => Window::Rectangular,
+            "nuttall" | "nuttall4" => Window::Nuttall4,
+            "bh92" | "blackmanharris" | "blackman-harris" | "blackman-harris-92"
+            | "blackmanharris92" => Window::BlackmanHarris92,
+            "kaiser" => Window::Kaiser(9.0),
+            _ => {
+                if let Some(b) = l
+                    .strip_prefix("kaiser:")
+                    .or_else(|| l.strip_prefix("kaiser="))
+                {
+                    match b.parse::<f64>() {
+                        Ok(beta) if beta.is_finite() && beta >= 0.0 => Window::Kaiser(beta),
+                        _ => {
+                            return Err(Error::input(
+                                "window",
+                                format!(
+                                "`{s}`: Kaiser beta must be a non-negative number, e.g. kaiser:9"
+                            ),
+                            ))
+                        }
+                    }
+                } else {
+                    return Err(Error::input(
+                        "window",
+                        format!(
+                            "unknown window `{s}`: expected hann, rect, nuttall, bh92 or kaiser:BETA"
+                        ),
+                    ));
+                }
+            }
+        };
+        Ok(w)
+    }
+
+    /// Short name, as accepted by [`Window::parse`].
+    pub fn name(&self) -> String {
+        match self {
+            Window::Rectangular => "rect".into(),
+            Window::Hann => "hann".into(),
+            Window::Nuttall4 => "nuttall".into(),
+            Window::BlackmanHarris92 => "bh92".into(),
+            Window::Kaiser(b) => format!("kaiser:{b}"),
+        }
+    }
+
+    /// Recommended overlap fraction (Heinzel, Ruediger & Schilling 2002, Table 1; for
+    /// Kaiser an interpolation in beta). Used as the LPSD default.
+    pub fn recommended_overlap(&self) -> f64 {
+        match self {
+            Window::Rectangular => 0.0,
+            Window::Hann => 0.5,
+            Window::Nuttall4 => 0.656, // HRS "Nuttall4c"
+            Window::BlackmanHarris92 => 0.661,
+            // HRS: Kaiser alpha=3 (beta~9.4) -> 0.619; beta 0 is rectangular.
+            Window::Kaiser(b) => (0.619 * b / 9.42).clamp(0.0, 0.75),
+        }
+    }
+
+    /// Cosine-sum coefficients, if this is a cosine-sum window.
+    fn cosine_coefs(&self) -> Option<&'static [f64]> {
+        match self {
+            Window::Rectangular => Some(&[1.0]),
+            Window::Hann => Some(&[0.5, 0.5]),
+            Window::Nuttall4 => Some(&[0.3635819, 0.4891775, 0.1365995, 0.0106411]),
+            Window::BlackmanHarris92 => Some(&[0.35875, 0.48829, 0.14128, 0.01168]),
+            Window::Kaiser(_) => None,
+        }
+    }
+
+    /// The periodic `n`-point window.
+    pub fn coefficients(&self, n: usize) -> Vec<f64> {
+        let mut w = vec![0.0; n];
+        self.fill(&mut w);
+        w
+    }
+
+    /// Writes the periodic window of length `w.len()` into `w`.
+    pub fn fill(&self, w: &mut [f64]) {
+        let n = w.len();
+        if n == 0 {
+            return;
+        }
+        if let Some(a) = self.cosine_coefs() {
+            let step = 2.0 * std::f64::consts::PI / n as f64;
+            for (i, wi) in w.iter_mut().enumerate() {
+                let x = step * i as f64;
+                let mut s = 0.0;
+                let mut sign = 1.0;
+                for (k, ak) in a.iter().enumerate() {
+                    s += sign * ak * (k as f64 * x).cos();
+                    sign = -sign;
+                }
+                *wi = s;
+            }
+        } else if let Window::Kaiser(beta) = *self {
+            // Periodic: first n points of the symmetric (n+1)-point window.
+            let m = n + 1;
+            let alpha = (m as f64 - 1.0) / 2.0;
+            let den = bessel_i0(beta);
+            for (i, wi) in w.iter_mut().enumerate() {
+                let r = (i as f64 - alpha) / alpha;
+                *wi = bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / den;
+            }
+        }
+    }
+}
+
+/// Modified Bessel function of the first kind, order 0 (power series; exact to rounding
+/// for the arguments windows use, beta up to a few hundred).
+pub fn bessel_i0(x: f64) -> f64 {
+    let q = 0.25 * x * x;
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    let mut k = 1.0;
+    loop {
+        term *= q / (k * k);
+        sum += term;
+        if term < sum * 1e-17 {
+            break;
+        }
+        k += 1.0;
+    }
+    sum
+}
+
+/// Sums of a window, the numbers every normalisation needs.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct WindowSums {
+    /// Length.
+    pub n: usize,
+    /// `S1 = sum w`.
+    pub s1: f64,
+    /// `S2 = sum w^2`.
+    pub s2: f64,
+}
+
+impl WindowSums {
+    /// Sums of `w`.
+    pub fn of(w: &[f64]) -> Self {
+        WindowSums {
+            n: w.len(),
+            s1: w.iter().sum(),
+            s2: w.iter().map(|v| v * v).sum(),
+        }
+    }
+
+    /// Normalised equivalent noise bandwidth in bins, `N S2 / S1^2` (Hann: 1.5).
+    pub fn enbw_bins(&self) -> f64 {
+        self.n as f64 * self.s2 / (self.s1 * self.s1)
+    }
+
+    /// Equivalent noise bandwidth in Hz at sample rate `fs`, `fs S2 / S1^2`.
+    pub fn enbw_hz(&self, fs: f64) -> f64 {
+        fs * self.s2 / (self.s1 * self.s1)
+    }
+}
+
+/// Welch's overlap correlation `rho(shift)` of a window with itself shifted by `shift`
+/// samples: `(sum w[i] w[i+shift])^2 / S2^2`. Used for the equivalent number of averages.
+pub fn overlap_correlation(w: &[f64], shift: usize) -> f64 {
+    if shift >= w.len() {
+        return 0.0;
+    }
+    let s2: f64 = w.iter().map(|v| v * v).sum();
+    let c: f64 = w[..w.len() - shift]
+        .iter()
+        .zip(&w[shift..])
+        .map(|(a, b)| a * b)
+        .sum();
+    (c / s2).powi(2)
+}
+
+/// Equivalent number of independent averages of `k` segments of window `w` advanced by
+/// `step` samples (Welch 1967; Percival & Walden eq. 292b): the variance of the averaged
+/// PSD of Gaussian noise is `S^2 / k_eff`, and `2 k_eff` is the chi-squared degrees of freedom.
+pub fn effective_averages(w: &[f64], step: usize, k: usize) -> f64 {
+    if k == 0 {
+        return 0.0;
+    }
+    let mut denom = 1.0;
+    let kf = k as f64;
+    for j in 1..k {
+        let rho = overlap_correlation(w, j * step);
+        if rho < 1e-12 {
+            break;
+        }
+        denom += 2.0 * (1.0 - j as f64 / kf) * rho;
+    }
+    kf / denom
+}
