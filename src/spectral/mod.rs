@@ -17,9 +17,11 @@
 //! assert!(asd.iter().all(|v| v.is_finite()));
 //! ```
 
+mod lpsd;
 mod welch;
 mod window;
 
+pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig};
 pub use welch::{welch, WelchConfig, WelchPlanner};
 pub use window::{bessel_i0, effective_averages, overlap_correlation, Window, WindowSums};
 

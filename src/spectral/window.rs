@@ -106,6 +106,29 @@ impl Window {
         w
     }
 
+    /// Writes the periodic window into `w` fast: the cosines come from [`phasors`] and
+    /// Chebyshev recurrences (`cos 2x = 2c^2 - 1`, ...), a few ulp from [`Window::fill`].
+    /// `tmp` is scratch of the same length.
+    pub fn fill_fast(&self, w: &mut [f64], tmp: &mut [f64]) {
+        let Some(a) = self.cosine_coefs() else {
+            return self.fill(w);
+        };
+        let n = w.len();
+        phasors(2.0 * std::f64::consts::PI / n as f64, w, &mut tmp[..n]);
+        for wi in w.iter_mut() {
+            let c = *wi;
+            *wi = match a.len() {
+                1 => a[0],
+                2 => a[0] - a[1] * c,
+                _ => {
+                    let c2 = 2.0 * c * c - 1.0;
+                    let c3 = c * (2.0 * c2 - 1.0);
+                    a[0] - a[1] * c + a[2] * c2 - a[3] * c3
+                }
+            };
+        }
+    }
+
     /// Writes the periodic window of length `w.len()` into `w`.
     pub fn fill(&self, w: &mut [f64]) {
         let n = w.len();
@@ -133,6 +156,27 @@ impl Window {
                 let r = (i as f64 - alpha) / alpha;
                 *wi = bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / den;
             }
+        }
+    }
+}
+
+/// `re[k] = cos(theta k)`, `im[k] = sin(theta k)` for `k < re.len()`: exact sin/cos every
+/// 64 samples, a product with an exact 64-entry table in between (error a few ulp, no
+/// drift however long the array).
+pub fn phasors(theta: f64, re: &mut [f64], im: &mut [f64]) {
+    const B: usize = 64;
+    let mut tr = [0.0; B];
+    let mut ti = [0.0; B];
+    for k in 0..B {
+        let (s, c) = (theta * k as f64).sin_cos();
+        tr[k] = c;
+        ti[k] = s;
+    }
+    for (blk, (r, i)) in re.chunks_mut(B).zip(im.chunks_mut(B)).enumerate() {
+        let (s0, c0) = (theta * (blk * B) as f64).sin_cos();
+        for k in 0..r.len() {
+            r[k] = c0 * tr[k] - s0 * ti[k];
+            i[k] = s0 * tr[k] + c0 * ti[k];
         }
     }
 }
