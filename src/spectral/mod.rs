@@ -18,10 +18,12 @@
 //! ```
 
 mod lpsd;
+mod stitch;
 mod welch;
 mod window;
 
 pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig};
+pub use stitch::{stitch, valid_band, Band, Seam, StitchConfig, Stitched};
 pub use welch::{welch, WelchConfig, WelchPlanner};
 pub use window::{bessel_i0, effective_averages, overlap_correlation, Window, WindowSums};
 
