@@ -110,3 +110,22 @@ fn bad_input_exits_2_with_a_message() {
         assert!(err.contains(bad_grid[0]), "{err}");
     }
 }
+
+#[test]
+fn pulling_from_the_shipped_day() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = armlock()
+        .args(["analyze", "--pulling", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = &json["doppler_pulling"];
+    let d = p["delayed_hz"].as_f64().unwrap();
+    // MODEL.md: the locked laser follows the orbital Doppler with an RMS of about 29 MHz
+    // (time-domain), and PSD estimates give 28 to 42 MHz: an independent computation.
+    assert!(d > 20e6 && d < 45e6, "{d}");
+    // The wrap-around step of the undetrended FFT inflates it.
+    assert!(p["delayed_with_wraparound_hz"].as_f64().unwrap() > 2.0 * d);
+}

@@ -2,7 +2,9 @@
 
 mod response_common;
 use armlock::lti::Lti;
-use armlock::response::{pulling_from_psd, pulling_from_series, Arm, Loop};
+use armlock::response::{
+    pulling_from_psd, pulling_from_series, pulling_from_series_detrended, Arm, Loop,
+};
 use response_common::*;
 use std::f64::consts::PI;
 
@@ -87,4 +89,22 @@ fn psd_and_series_agree_on_white_noise() {
     let tol = 2.0 / n_eff.sqrt();
     assert!(n_eff > 1000.0, "{n_eff}");
     assert!(rel(b, a) < tol, "{a} vs {b}, n_eff {n_eff}");
+}
+
+#[test]
+fn detrended_series_ignores_a_ramp() {
+    // A cosine symmetric about the midpoint has equal end samples, so the line through the
+    // ends of cosine + ramp is exactly the ramp (plus a constant): the detrended estimate
+    // must equal the cosine's closed form, while the plain one sees the wrap-around step.
+    let lp = Loop::arm_locking(grace_fo(), TAU);
+    let (dt, n) = (0.1, 1usize << 15);
+    let f0 = 1000.0 / (n as f64 * dt); // 0.3 Hz
+    let a = 1e6;
+    let mid = (n - 1) as f64 / 2.0;
+    let x: Vec<f64> = (0..n)
+        .map(|i| a * (2.0 * PI * f0 * (i as f64 - mid) * dt).cos() + 3e6 * i as f64 / n as f64)
+        .collect();
+    let want = lp.controller_closed(f0).norm() * a / 2f64.sqrt();
+    assert!(rel(pulling_from_series_detrended(&lp, dt, &x), want) < 1e-9);
+    assert!(pulling_from_series(&lp, dt, &x) > 2.0 * want);
 }

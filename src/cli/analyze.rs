@@ -2,9 +2,13 @@
 
 use anyhow::Context;
 use armlock::design::Design;
+use armlock::response::analysis::PullingReport;
 use armlock::response::analysis::{analyze_design, delayed_loop, econ_loop};
 use armlock::response::figures::{bode_figure, budget_figure, nyquist_figure};
-use armlock::response::{db, frequency_grid, DesignAnalysis, Loop, LoopReport, MarginSettings};
+use armlock::response::{
+    db, frequency_grid, pulling_from_series, pulling_from_series_detrended, DesignAnalysis, Loop,
+    LoopReport, MarginSettings,
+};
 use armlock::Error;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,6 +25,10 @@ pub struct Args {
     /// Print summary.json to stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Also estimate the Doppler pulling (paper eq. 3) from the shipped day of ranging data
+    /// (round-trip Doppler = twice the one-way), by Parseval without spectral settings.
+    #[arg(long)]
+    pub pulling: bool,
     /// Lowest frequency of the analysis grid (Hz).
     #[arg(long, default_value_t = 1e-5)]
     pub f_min: f64,
@@ -60,7 +68,10 @@ fn settings(args: &Args) -> Result<MarginSettings, Error> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = Design::load(&args.design)?;
     let settings = settings(&args)?;
-    let a = analyze_design(&design, &settings);
+    let mut a = analyze_design(&design, &settings);
+    if args.pulling {
+        a.doppler_pulling = Some(doppler_pulling(&design)?);
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
 
     let lp = delayed_loop(&design);
@@ -100,6 +111,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("wrote {}", args.out.display());
     }
     Ok(())
+}
+
+/// Pulling estimates from the shipped Doppler day, for both loops.
+fn doppler_pulling(d: &Design) -> anyhow::Result<PullingReport> {
+    let day = armlock::link::doppler::shipped_day_ref()?;
+    let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
+    let lp = delayed_loop(d);
+    let econ = econ_loop(d);
+    Ok(PullingReport {
+        source: day.source.clone(),
+        duration_s: day.duration(),
+        dt_s: day.dt,
+        delayed_hz: pulling_from_series_detrended(&lp, day.dt, &x),
+        delayed_with_wraparound_hz: pulling_from_series(&lp, day.dt, &x),
+        econ_hz: econ
+            .as_ref()
+            .map(|le| pulling_from_series_detrended(le, day.dt, &x)),
+        method: "Parseval over the real FFT of the round-trip Doppler (2 x one-way), exact \
+                 G/(1+L) per bin, mean and the line through the end samples removed \
+                 (delayed_with_wraparound_hz keeps the line: the periodic extension's step)"
+            .to_string(),
+    })
 }
 
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
@@ -369,6 +402,22 @@ fn summary_text(a: &DesignAnalysis) -> String {
     loop_section(&mut out, &a.delayed);
     if let Some(e) = &a.econ {
         loop_section(&mut out, e);
+    }
+    if let Some(p) = &a.doppler_pulling {
+        let _ = writeln!(
+            out,
+            "\nDoppler pulling (eq. 3, {:.1} s of {} at {} s, Parseval, mean and end-to-end line removed):",
+            p.duration_s, p.source, p.dt_s
+        );
+        let _ = writeln!(
+            out,
+            "  delayed loop {:.2} MHz RMS (with the FFT's wrap-around step: {:.2} MHz)",
+            p.delayed_hz / 1e6,
+            p.delayed_with_wraparound_hz / 1e6
+        );
+        if let Some(e) = p.econ_hz {
+            let _ = writeln!(out, "  econ loop    {:.2} MHz RMS", e / 1e6);
+        }
     }
     let _ = writeln!(out, "\nnoise budget (delayed loop) dominant source:");
     for (f, name, v) in &a.budget_dominant {

@@ -87,10 +87,31 @@ pub struct DesignAnalysis {
     pub budget: NoiseBudget,
     /// The budget's dominant source near 1, 2 and 3 Hz: (f, source, ASD).
     pub budget_dominant: Vec<(f64, String, f64)>,
+    /// Doppler pulling estimates, when asked for (filled by the caller, e.g. `analyze --pulling`).
+    pub doppler_pulling: Option<PullingReport>,
     /// Settings used.
     pub settings: MarginSettings,
     /// armlock version.
     pub version: String,
+}
+
+/// Doppler pulling estimates (paper eq. 3) from a Doppler series.
+#[derive(Debug, Clone, Serialize)]
+pub struct PullingReport {
+    /// Where the Doppler came from.
+    pub source: String,
+    /// Its duration (s).
+    pub duration_s: f64,
+    /// Its sample interval (s).
+    pub dt_s: f64,
+    /// Pulling of the delayed loop (Hz RMS), see [`super::pulling_from_series_detrended`].
+    pub delayed_hz: f64,
+    /// The same without removing the end-to-end line (shows the wrap-around artefact).
+    pub delayed_with_wraparound_hz: f64,
+    /// Pulling of the economized loop (Hz RMS).
+    pub econ_hz: Option<f64>,
+    /// The method, in words.
+    pub method: String,
 }
 
 /// The delayed loop of a design.
@@ -160,6 +181,7 @@ pub fn analyze_design(d: &Design, settings: &MarginSettings) -> DesignAnalysis {
         econ,
         budget,
         budget_dominant,
+        doppler_pulling: None,
         settings: settings.clone(),
         version: env!("CARGO_PKG_VERSION").to_string(),
     }

@@ -49,7 +49,7 @@ pub use margins::{
 };
 pub use nyquist::{nyquist, NyquistVerdict};
 pub use poles::{growing_poles, poly_roots, ClosedLoopPole, PoleSearch};
-pub use pulling::{pulling_from_psd, pulling_from_series};
+pub use pulling::{pulling_from_psd, pulling_from_series, pulling_from_series_detrended};
 
 use crate::lti::Lti;
 use num_complex::Complex64;

@@ -106,3 +106,29 @@ pub fn pulling_from_series(lp: &Loop, dt: f64, x: &[f64]) -> f64 {
     }
     (acc / (n as f64 * n as f64)).sqrt()
 }
+
+/// [`pulling_from_series`] after removing the straight line through the first and last
+/// samples (Hz).
+///
+/// The FFT sees the series as periodic, so a series whose ends differ (a day of orbital
+/// Doppler ends several MHz from where it started) carries a step at the wrap-around whose
+/// `1/f` leakage is amplified by the large `|G/(1+L)|` near the lower UGF and dominates the
+/// estimate (for `grace-fo` and the shipped day: 143 MHz with the step, 28 MHz without).
+/// Removing the line joining the ends makes the periodic extension continuous. What is
+/// removed is a ramp, to which a controller with a double zero at DC (as `G5^2`) responds in
+/// steady state with a constant, which, like the mean, does not count as pulling; for a
+/// controller with fewer zeros at DC a ramp pulls without bound and this estimate does not
+/// apply.
+pub fn pulling_from_series_detrended(lp: &Loop, dt: f64, x: &[f64]) -> f64 {
+    let n = x.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let (a, b) = (x[0], x[n - 1]);
+    let y: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v - (a + (b - a) * i as f64 / (n - 1) as f64))
+        .collect();
+    pulling_from_series(lp, dt, &y)
+}
