@@ -17,7 +17,8 @@ pub enum Error {
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
+        // Not `#[source]`: the message already carries it, and anyhow's `{:#}` would print
+        // it twice.
         source: std::io::Error,
     },
     /// A computation or run that started and could not finish (e.g. a loop that diverged).
