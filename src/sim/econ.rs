@@ -1,0 +1,99 @@
+//! The economized model (MODEL.md section 4), 4 kHz.
+//!
+//! `beat = T_econ(nu_m) - 2 D(t) + shot` (the incoming light carries the round-trip Doppler
+//! and the beat is local minus incoming, as in the high-fidelity model), `nu_m = free +
+//! command` (no actuator), `command = -G_econ(error)` with `G_econ` the controller without
+//! stage 3; after lock `error = beat - hold`, `hold = -2 D(t_l)`. The loop through the
+//! feed-throughs of `T_econ` and `G_econ` is solved exactly each sample.
+//!
+//! Channels: `repeater` and `beat_repeater` have no meaning here and are **NaN**;
+//! `doppler` is the round-trip Doppler `2 D(t)`; `error` before the lock is the beat note.
+
+use super::config::{stream, SimConfig};
+use super::sink::Frame;
+use super::standin::{stream_rng, Method, NoiseState, PowerLawNoise, System, SystemState};
+use super::Core;
+use crate::Result;
+
+/// The discretised economized model (immutable).
+#[derive(Debug, Clone)]
+pub struct Econ {
+    pub(crate) gm: System,
+    pub(crate) arm: System,
+    laser: PowerLawNoise,
+    shot: PowerLawNoise,
+    on: super::Sources,
+    dg: f64,
+    inv: f64,
+}
+
+/// The mutable state of one economized run.
+pub struct EconState {
+    gm: SystemState,
+    arm: SystemState,
+    master_laser: NoiseState,
+    master_shot: NoiseState,
+}
+
+impl Econ {
+    pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
+        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        let arm = System::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
+        let (dg, dt) = (gm.feedthrough(), arm.feedthrough());
+        Ok(Econ {
+            laser: PowerLawNoise::new(cfg.laser_noise.asd_at_1hz, cfg.laser_noise.exponent, cfg.fs),
+            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs),
+            on: cfg.sources,
+            dg,
+            inv: 1.0 / (1.0 + dg * dt),
+            gm,
+            arm,
+        })
+    }
+}
+
+impl Core for Econ {
+    type State = EconState;
+    const HAS_REPEATER: bool = false;
+
+    fn state(&self, seed: u64) -> EconState {
+        EconState {
+            gm: self.gm.state(),
+            arm: self.arm.state(),
+            master_laser: self.laser.state(stream_rng(seed, stream::MASTER_LASER)),
+            master_shot: self.shot.state(stream_rng(seed, stream::MASTER_SHOT)),
+        }
+    }
+
+    fn beat_doppler(&self, _st: &EconState, d: f64) -> f64 {
+        -2.0 * d
+    }
+
+    #[inline(always)]
+    fn tick<const CLOSED: bool>(&self, st: &mut EconState, d: f64, hold: f64) -> Frame {
+        let rt = 2.0 * d;
+        let nfm = if self.on.master_laser {
+            self.laser.sample(&mut st.master_laser)
+        } else {
+            0.0
+        };
+        let shm = if self.on.master_shot {
+            self.shot.sample(&mut st.master_shot)
+        } else {
+            0.0
+        };
+        if CLOSED {
+            // nu = nfm - dg err - fg, err = dt nu + ft - rt + shm - hold.
+            let ft = self.arm.free_output(&st.arm);
+            let fg = self.gm.free_output(&st.gm);
+            let nu = (nfm - fg - self.dg * (ft - rt + shm - hold)) * self.inv;
+            let beat = self.arm.step(&mut st.arm, nu) - rt + shm;
+            let err = beat - hold;
+            let cmd = -self.gm.step(&mut st.gm, err);
+            [nfm + cmd, nfm, err, cmd, f64::NAN, beat, f64::NAN, rt]
+        } else {
+            let beat = self.arm.step(&mut st.arm, nfm) - rt + shm;
+            [nfm, nfm, beat, 0.0, f64::NAN, beat, f64::NAN, rt]
+        }
+    }
+}

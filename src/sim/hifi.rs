@@ -1,0 +1,159 @@
+//! The high-fidelity model (MODEL.md section 4), 100 kHz.
+//!
+//! Per sample (sign convention of MODEL.md section 2):
+//! - light arriving at the repeater `in_r = nu_m(t - T) + D(t)`, at the master
+//!   `in_m = nu_r(t - T) + D(t)`, with `T` the one-way delay in whole samples;
+//! - `beat = local laser - incoming + shot`, `command = -G(beat or error)`,
+//!   `laser = free-running noise + A(command)`;
+//! - after lock the master error is `beat_m - hold`, `hold` the Doppler the beat held at
+//!   the lock (`-(D(t_l) + D(t_l - T))`).
+//!
+//! Each loop closes through blocks with direct feed-through (`y = d u + f`), so each
+//! sample's scalar loop equation is solved exactly: free responses first, then the laser
+//! frequency, then every block is stepped with the solved inputs. No sample of delay is
+//! inserted anywhere. The two loops are coupled only through the link delays, so within a
+//! sample they are solved one after the other.
+//!
+//! Channels: `error` before the lock is the master beat note (nothing held yet, controller
+//! not running), `command` is 0 then; `doppler` is the round-trip Doppler along the
+//! light's path, `D(t) + D(t - T)` (with `D` zero before t = 0, like the empty link).
+
+use super::config::{stream, SimConfig};
+use super::sink::Frame;
+use super::standin::{stream_rng, Method, NoiseState, PowerLawNoise, System, SystemState};
+use super::Core;
+use crate::link::delay::DelayLine;
+use crate::Result;
+
+/// The discretised high-fidelity model (immutable).
+#[derive(Debug, Clone)]
+pub struct Hifi {
+    pub(crate) gm: System,
+    pub(crate) gr: System,
+    pub(crate) act: System,
+    pub(crate) delay: usize,
+    pub(crate) fs: f64,
+    laser: PowerLawNoise,
+    shot: PowerLawNoise,
+    on: super::Sources,
+    /// Feed-throughs and the loop equations' inverse denominators.
+    da: f64,
+    dgm: f64,
+    dgr: f64,
+    inv_m: f64,
+    inv_r: f64,
+}
+
+/// The mutable state of one high-fidelity run.
+pub struct HifiState {
+    gm: SystemState,
+    gr: SystemState,
+    am: SystemState,
+    ar: SystemState,
+    /// Master light on its way to the repeater, and back.
+    to_repeater: DelayLine,
+    to_master: DelayLine,
+    /// The one-way Doppler `T` samples ago (for the round-trip channel and the hold).
+    doppler: DelayLine,
+    master_laser: NoiseState,
+    repeater_laser: NoiseState,
+    master_shot: NoiseState,
+    repeater_shot: NoiseState,
+}
+
+impl Hifi {
+    pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
+        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (MODEL.md 4).
+        let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
+        let act = System::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
+        let (da, dgm, dgr) = (act.feedthrough(), gm.feedthrough(), gr.feedthrough());
+        Ok(Hifi {
+            delay: cfg.delay_samples()?,
+            fs: cfg.fs,
+            laser: PowerLawNoise::new(cfg.laser_noise.asd_at_1hz, cfg.laser_noise.exponent, cfg.fs),
+            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs),
+            on: cfg.sources,
+            da,
+            dgm,
+            dgr,
+            inv_m: 1.0 / (1.0 + da * dgm),
+            inv_r: 1.0 / (1.0 + da * dgr),
+            gm,
+            gr,
+            act,
+        })
+    }
+}
+
+#[inline(always)]
+fn draw(on: bool, src: &PowerLawNoise, st: &mut NoiseState) -> f64 {
+    if on {
+        src.sample(st)
+    } else {
+        0.0
+    }
+}
+
+impl Core for Hifi {
+    type State = HifiState;
+    const HAS_REPEATER: bool = true;
+
+    fn state(&self, seed: u64) -> HifiState {
+        HifiState {
+            gm: self.gm.state(),
+            gr: self.gr.state(),
+            am: self.act.state(),
+            ar: self.act.state(),
+            to_repeater: DelayLine::new(self.delay),
+            to_master: DelayLine::new(self.delay),
+            doppler: DelayLine::new(self.delay),
+            master_laser: self.laser.state(stream_rng(seed, stream::MASTER_LASER)),
+            repeater_laser: self.laser.state(stream_rng(seed, stream::REPEATER_LASER)),
+            master_shot: self.shot.state(stream_rng(seed, stream::MASTER_SHOT)),
+            repeater_shot: self.shot.state(stream_rng(seed, stream::REPEATER_SHOT)),
+        }
+    }
+
+    fn beat_doppler(&self, st: &HifiState, d: f64) -> f64 {
+        -(d + st.doppler.peek())
+    }
+
+    #[inline(always)]
+    fn tick<const CLOSED: bool>(&self, st: &mut HifiState, d: f64, hold: f64) -> Frame {
+        let da = self.da;
+        let d_old = st.doppler.shift(d);
+        let nfm = draw(self.on.master_laser, &self.laser, &mut st.master_laser);
+        let nfr = draw(self.on.repeater_laser, &self.laser, &mut st.repeater_laser);
+        let shm = draw(self.on.master_shot, &self.shot, &mut st.master_shot);
+        let shr = draw(self.on.repeater_shot, &self.shot, &mut st.repeater_shot);
+
+        // Repeater: nu_r = nfr + fa + da cmd, cmd = -(dgr beat + fg), beat = nu_r - in_r + shr.
+        let in_r = st.to_repeater.peek() + d;
+        let fa = self.act.free_output(&st.ar);
+        let fg = self.gr.free_output(&st.gr);
+        let nu_r = (nfr + fa - da * fg - da * self.dgr * (shr - in_r)) * self.inv_r;
+        let beat_r = nu_r - in_r + shr;
+        let cmd_r = -self.gr.step(&mut st.gr, beat_r);
+        let nu_r = nfr + self.act.step(&mut st.ar, cmd_r);
+
+        // Master, the same with err = beat - hold once locked.
+        let in_m = st.to_master.peek() + d;
+        let (nu_m, beat_m, err, cmd) = if CLOSED {
+            let fa = self.act.free_output(&st.am);
+            let fg = self.gm.free_output(&st.gm);
+            let nu = (nfm + fa - da * fg - da * self.dgm * (shm - in_m - hold)) * self.inv_m;
+            let beat = nu - in_m + shm;
+            let err = beat - hold;
+            let cmd = -self.gm.step(&mut st.gm, err);
+            (nfm + self.act.step(&mut st.am, cmd), beat, err, cmd)
+        } else {
+            let nu = nfm + self.act.step(&mut st.am, 0.0);
+            let beat = nu - in_m + shm;
+            (nu, beat, beat, 0.0)
+        };
+        st.to_repeater.push(nu_m);
+        st.to_master.push(nu_r);
+        [nu_m, nfm, err, cmd, nu_r, beat_m, beat_r, d + d_old]
+    }
+}
