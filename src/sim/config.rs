@@ -1,7 +1,9 @@
 //! Configuration of a run (immutable) and the Doppler input.
 
+use crate::design::Design;
 use crate::link::DopplerSeries;
 use crate::lti::Lti;
+use crate::response::{frequency_grid, nyquist, Arm, GridSettings, Loop};
 use crate::{Error, Result};
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -217,6 +219,79 @@ impl SimConfig {
             arm: econ_arm(tau_s),
             tau_s,
         }
+    }
+
+    /// The configuration of `design` for `model`: its controllers, link, actuator, noise
+    /// levels and switches (`enabled`), rates, lock time and guard; `duration_s` and
+    /// `seed` as given, no Doppler (set [`SimConfig::doppler`]).
+    ///
+    /// An error if `model` is [`Model::Econ`] and the design states no
+    /// `economized_controller`.
+    pub fn from_design(design: &Design, model: Model, duration_s: f64, seed: u64) -> Result<Self> {
+        let controller = match model {
+            Model::Hifi => design.controller_lti(),
+            Model::Econ => design.economized_controller_lti().ok_or_else(|| {
+                Error::input(
+                    format!("{}: economized_controller", design.origin),
+                    "the economized model needs an `economized_controller` \
+                     (the controller without stage 3); the design states none",
+                )
+            })?,
+        };
+        let spec = |n: &crate::design::NoiseSource| NoiseSpec {
+            asd_at_1hz: n.asd_at_1hz,
+            exponent: n.exponent as f64,
+        };
+        let (laser, shot) = (&design.noise.laser, &design.noise.shot);
+        let mut cfg = SimConfig::new(model, controller);
+        cfg.design_name = design.name.clone();
+        cfg.fs = match model {
+            Model::Hifi => design.sim.hifi_rate_hz,
+            Model::Econ => design.sim.econ_rate_hz,
+        };
+        cfg.duration_s = duration_s;
+        cfg.seed = seed;
+        cfg.lock_time_s = design.sim.lock_time_s;
+        cfg.guard_hz = design.sim.guard_hz;
+        cfg.sources = Sources {
+            master_laser: laser.enabled,
+            repeater_laser: laser.enabled,
+            master_shot: shot.enabled,
+            repeater_shot: shot.enabled,
+        };
+        cfg.laser_noise = spec(laser);
+        cfg.shot_noise = spec(shot);
+        cfg.repeater_controller = design.repeater_controller_lti();
+        cfg.actuator = design.actuator_lti();
+        cfg.arm = design.econ_arm_lti();
+        cfg.tau_s = design.link.tau_s;
+        Ok(cfg)
+    }
+
+    /// The continuous loop `analyze` judges for this model: `G (1 - exp(-s tau))` (hifi,
+    /// ideal repeater) or `G_econ T_econ` (econ).
+    pub fn analysis_loop(&self) -> Loop {
+        match self.model {
+            Model::Hifi => Loop::arm_locking(self.controller.clone(), self.tau_s),
+            Model::Econ => Loop::new(self.controller.clone(), Arm::Rational(self.arm.clone())),
+        }
+    }
+
+    /// The warning to print before running a loop that the Nyquist criterion calls
+    /// unstable (`None` if stable). An error if the verdict cannot be computed.
+    pub fn stability_warning(&self) -> Result<Option<String>> {
+        let lp = self.analysis_loop();
+        let grid = GridSettings::default();
+        let v = nyquist(&lp, &frequency_grid(&grid, &lp.nulls(grid.f_max)))?;
+        Ok((!v.stable).then(|| {
+            format!(
+                "warning: design '{}' is closed-loop unstable in the {} model (Nyquist: {} \
+                 encirclement(s) of -1); the run will likely diverge",
+                self.design_name,
+                self.model.name(),
+                v.encirclements
+            )
+        }))
     }
 
     /// Number of samples in the run.

@@ -43,6 +43,39 @@ impl DiscreteLoop<'_> {
         1.0 / (1.0 + self.open_loop(f))
     }
 
+    /// How each input reaches the locked master laser frequency (for the noise budget).
+    pub fn paths(&self, f: f64) -> Paths {
+        let l = self.open_loop(f);
+        let cl = 1.0 / (1.0 + l);
+        match self {
+            DiscreteLoop::Hifi(h) => {
+                // nu_m (1 + L) = nfm - A G [shm - z^-T S nfr + z^-T R shr - (1 + z^-T R) D]
+                let ag = h.act.response_hz(f) * h.gm.response_hz(f) * cl;
+                let zt = Complex64::from_polar(1.0, -2.0 * PI * f * h.delay as f64 / h.fs);
+                let lr = self.repeater_open_loop(f);
+                let (r, s) = (lr / (1.0 + lr), 1.0 / (1.0 + lr));
+                Paths {
+                    master_laser: cl,
+                    repeater_laser: ag * zt * s,
+                    master_shot: -ag,
+                    repeater_shot: -ag * zt * r,
+                    doppler_one_way: ag * (1.0 + zt * r),
+                }
+            }
+            DiscreteLoop::Econ(e) => {
+                // nu (1 + L) = nfm - G (shm - 2 D)
+                let g = e.gm.response_hz(f) * cl;
+                Paths {
+                    master_laser: cl,
+                    repeater_laser: Complex64::new(0.0, 0.0),
+                    master_shot: -g,
+                    repeater_shot: Complex64::new(0.0, 0.0),
+                    doppler_one_way: 2.0 * g,
+                }
+            }
+        }
+    }
+
     /// The repeater's open loop `A G_r` (hifi; zero for econ).
     pub fn repeater_open_loop(&self, f: f64) -> Complex64 {
         match self {
@@ -86,6 +119,23 @@ impl DiscreteLoop<'_> {
         let l = self.repeater_open_loop(lo);
         Some((lo, 180.0 - l.arg().abs().to_degrees()))
     }
+}
+
+/// Transfer functions from each input to the locked master laser frequency (closed loop,
+/// after the lock; the held Doppler constant aside).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Paths {
+    /// Master free-running noise: `1 / (1 + L)`.
+    pub master_laser: Complex64,
+    /// Repeater free-running noise, through the repeater's residual `1/(1 + L_r)`, the
+    /// link and the master loop.
+    pub repeater_laser: Complex64,
+    /// Master phasemeter shot noise.
+    pub master_shot: Complex64,
+    /// Repeater phasemeter shot noise.
+    pub repeater_shot: Complex64,
+    /// The one-way Doppler `D` (entering twice along the light's path).
+    pub doppler_one_way: Complex64,
 }
 
 /// The discrete master open loop `L(f)` of `cfg` (builds the filters: for sweeps, use

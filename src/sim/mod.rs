@@ -33,7 +33,7 @@ pub mod sink;
 mod standin;
 
 pub use config::{DopplerInput, Model, NoiseSpec, SimConfig, Sources};
-pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop};
+pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop, Paths};
 
 use crate::Result;
 use config::DopplerCursor;

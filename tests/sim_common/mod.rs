@@ -1,70 +1,66 @@
-//! Shared helpers of the sim tests: the MODEL.md section 2 controllers written out
-//! independently of the design module, and a small Welch estimator.
+//! Shared helpers of the sim tests: a sink keeping chosen channels, a Welch estimator
+//! (independent of the spectral module), band averages, a sine fit.
 #![allow(dead_code)]
 
-use armlock::lti::Lti;
+use armlock::design::Design;
+use armlock::sim::sink::{Frame, FrameSink};
+use armlock::sim::{Model, SimConfig};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
-/// Hz-convention zpk stage `k prod(s + 2 pi z) / prod(s + 2 pi p)`.
-pub fn stage(k: f64, zeros_hz: &[f64], poles_hz: &[f64]) -> Lti {
-    let r = |v: &[f64]| {
-        v.iter()
-            .map(|&x| Complex64::new(-2.0 * PI * x, 0.0))
-            .collect()
-    };
-    Lti::Zpk {
-        k,
-        zeros: r(zeros_hz),
-        poles: r(poles_hz),
+/// The preset's configuration for `model`, `duration_s` seconds, seed 1.
+pub fn preset(name: &str, model: Model, duration_s: f64) -> SimConfig {
+    let d = Design::preset(name).expect("preset");
+    SimConfig::from_design(&d, model, duration_s, 1).expect("config")
+}
+
+/// Keeps only the listed channels.
+pub struct Keep {
+    pub idx: Vec<usize>,
+    pub data: Vec<Vec<f64>>,
+}
+
+impl Keep {
+    pub fn new(idx: &[usize]) -> Self {
+        Keep {
+            idx: idx.to_vec(),
+            data: vec![Vec::new(); idx.len()],
+        }
     }
 }
 
-/// `G_m` of MODEL.md section 2 with stage 1's first pole at `g1_pole_hz` (0.7 for
-/// `grace-fo`, 0.07 for `table2`), with or without stage 3.
-pub fn controller(g1_pole_hz: f64, with_stage3: bool) -> Lti {
-    let g1 = stage(1.0, &[0.1, 100.0], &[g1_pole_hz, 3.0]);
-    let g2 = stage(251.0, &[], &[1.0]);
-    let ks = [
-        99.0, 147.0, 218.0, 323.0, 480.0, 713.0, 1.06e3, 1.57e3, 2.33e3,
-    ];
-    let ps = [
-        50.0, 105.0, 221.0, 463.0, 972.0, 2.04e3, 4.29e3, 9.01e3, 1.89e4,
-    ];
-    let mut branches = vec![g2];
-    if with_stage3 {
-        branches.extend(ks.iter().zip(ps).map(|(&k, p)| stage(k, &[], &[p])));
+impl FrameSink for Keep {
+    fn push(&mut self, f: &Frame) -> armlock::Result<()> {
+        for (d, &i) in self.data.iter_mut().zip(&self.idx) {
+            d.push(f[i]);
+        }
+        Ok(())
     }
-    let g23 = if branches.len() == 1 {
-        branches.pop().unwrap()
-    } else {
-        Lti::Sum(branches)
-    };
-    Lti::Product(vec![
-        Lti::gain(3.0),
-        g1.clone(),
-        g1,
-        g23,
-        stage(1.0, &[], &[3e-3, 3e-3]),
-        stage(1.0, &[0.0], &[]),
-        stage(1.0, &[0.0], &[]),
-    ])
 }
 
-pub fn grace_fo() -> Lti {
-    controller(0.7, true)
-}
-pub fn grace_fo_econ() -> Lti {
-    controller(0.7, false)
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Window {
+    Hann,
+    /// 4-term Blackman-Harris (sidelobes below -92 dB): for steep spectra.
+    BlackmanHarris,
 }
 
-/// One-sided PSD by Welch (Hann, 50 % overlap, mean removed per segment): returns
+/// One-sided PSD by Welch (50 % overlap, mean removed per segment): returns
 /// `(frequencies, psd, number of averages)`.
-pub fn welch(x: &[f64], fs: f64, nseg: usize) -> (Vec<f64>, Vec<f64>, usize) {
+pub fn welch(x: &[f64], fs: f64, nseg: usize, win: Window) -> (Vec<f64>, Vec<f64>, usize) {
     use realfft::RealFftPlanner;
     let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nseg);
     let w: Vec<f64> = (0..nseg)
-        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / nseg as f64).cos())
+        .map(|i| {
+            let t = 2.0 * PI * i as f64 / nseg as f64;
+            match win {
+                Window::Hann => 0.5 - 0.5 * t.cos(),
+                Window::BlackmanHarris => {
+                    0.35875 - 0.48829 * t.cos() + 0.14128 * (2.0 * t).cos()
+                        - 0.01168 * (3.0 * t).cos()
+                }
+            }
+        })
         .collect();
     let s2: f64 = w.iter().map(|v| v * v).sum();
     let mut psd = vec![0.0; nseg / 2 + 1];
@@ -93,13 +89,37 @@ pub fn welch(x: &[f64], fs: f64, nseg: usize) -> (Vec<f64>, Vec<f64>, usize) {
     (f, psd, count)
 }
 
-/// Mean of `psd` over the bins with `lo <= f < hi` (with the bin count).
-pub fn band(f: &[f64], psd: &[f64], lo: f64, hi: f64) -> (f64, usize) {
-    let v: Vec<f64> = f
+/// First difference (a pre-whitening filter; applied to both series of a ratio it cancels).
+pub fn diff(x: &[f64]) -> Vec<f64> {
+    x.windows(2).map(|w| w[1] - w[0]).collect()
+}
+
+/// Indices of the bins with `lo <= f < hi`.
+pub fn bins(f: &[f64], lo: f64, hi: f64) -> Vec<usize> {
+    (0..f.len()).filter(|&i| f[i] >= lo && f[i] < hi).collect()
+}
+
+/// Log-spaced band edges from `lo` to `hi`, `per_decade` bands per decade.
+pub fn bands(lo: f64, hi: f64, per_decade: usize) -> Vec<(f64, f64)> {
+    let n = ((hi / lo).log10() * per_decade as f64).round() as usize;
+    let r = (hi / lo).powf(1.0 / n as f64);
+    (0..n)
+        .map(|i| (lo * r.powi(i as i32), lo * r.powi(i as i32 + 1)))
+        .collect()
+}
+
+/// Complex amplitude `X` of `x[n] ~ Re(X exp(i 2 pi f n / fs))` over `x` (an integer
+/// number of periods).
+pub fn phasor(x: &[f64], fs: f64, f: f64) -> Complex64 {
+    let w = 2.0 * PI * f / fs;
+    let s: Complex64 = x
         .iter()
-        .zip(psd)
-        .filter(|(&ff, _)| ff >= lo && ff < hi)
-        .map(|(_, &p)| p)
-        .collect();
-    (v.iter().sum::<f64>() / v.len() as f64, v.len())
+        .enumerate()
+        .map(|(n, &v)| v * Complex64::from_polar(1.0, -w * n as f64))
+        .sum();
+    2.0 * s / x.len() as f64
+}
+
+pub fn db(x: f64) -> f64 {
+    20.0 * x.log10()
 }
