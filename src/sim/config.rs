@@ -73,24 +73,25 @@ pub mod stream {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NoiseSpec {
     pub asd_at_1hz: f64,
-    pub exponent: f64,
+    /// An integer in -2..=2 (integrated or differentiated white noise).
+    pub exponent: i32,
 }
 
 impl NoiseSpec {
     /// Free-running laser frequency noise: 40 kHz/sqrt(Hz) at 1 Hz, falling as 1/f.
     pub const LASER: NoiseSpec = NoiseSpec {
         asd_at_1hz: 40e3,
-        exponent: -1.0,
+        exponent: -1,
     };
     /// Phasemeter shot noise: 43 uHz/sqrt(Hz) at 1 Hz, rising as f.
     pub const SHOT: NoiseSpec = NoiseSpec {
         asd_at_1hz: 43e-6,
-        exponent: 1.0,
+        exponent: 1,
     };
 
     /// The ASD at `f` Hz.
     pub fn asd(&self, f: f64) -> f64 {
-        self.asd_at_1hz * f.powf(self.exponent)
+        self.asd_at_1hz * f.powi(self.exponent)
     }
 }
 
@@ -240,7 +241,7 @@ impl SimConfig {
         };
         let spec = |n: &crate::design::NoiseSource| NoiseSpec {
             asd_at_1hz: n.asd_at_1hz,
-            exponent: n.exponent as f64,
+            exponent: n.exponent,
         };
         let (laser, shot) = (&design.noise.laser, &design.noise.shot);
         let mut cfg = SimConfig::new(model, controller);

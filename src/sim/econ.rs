@@ -11,8 +11,9 @@
 
 use super::config::{stream, SimConfig};
 use super::sink::Frame;
-use super::standin::{stream_rng, Method, NoiseState, PowerLawNoise, System, SystemState};
 use super::Core;
+use crate::filter::{Method, System, SystemState};
+use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::Result;
 
 /// The discretised economized model (immutable).
@@ -37,12 +38,17 @@ pub struct EconState {
 
 impl Econ {
     pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
-        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
-        let arm = System::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
+        // Prewarped: every controller corner below Nyquist lands exactly.
+        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::BilinearPrewarp)?;
+        let arm = System::from_lti(&cfg.arm, cfg.fs, Method::BilinearPrewarp)?;
         let (dg, dt) = (gm.feedthrough(), arm.feedthrough());
         Ok(Econ {
-            laser: PowerLawNoise::new(cfg.laser_noise.asd_at_1hz, cfg.laser_noise.exponent, cfg.fs),
-            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs),
+            laser: PowerLawNoise::new(
+                cfg.laser_noise.asd_at_1hz,
+                cfg.laser_noise.exponent,
+                cfg.fs,
+            )?,
+            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs)?,
             on: cfg.sources,
             dg,
             inv: 1.0 / (1.0 + dg * dt),

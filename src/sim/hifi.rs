@@ -20,9 +20,10 @@
 
 use super::config::{stream, SimConfig};
 use super::sink::Frame;
-use super::standin::{stream_rng, Method, NoiseState, PowerLawNoise, System, SystemState};
 use super::Core;
+use crate::filter::{Method, System, SystemState};
 use crate::link::delay::DelayLine;
+use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::Result;
 
 /// The discretised high-fidelity model (immutable).
@@ -63,7 +64,8 @@ pub struct HifiState {
 
 impl Hifi {
     pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
-        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        // Prewarped: every controller corner below Nyquist lands exactly.
+        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::BilinearPrewarp)?;
         // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (MODEL.md 4).
         let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
         let act = System::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
@@ -71,8 +73,12 @@ impl Hifi {
         Ok(Hifi {
             delay: cfg.delay_samples()?,
             fs: cfg.fs,
-            laser: PowerLawNoise::new(cfg.laser_noise.asd_at_1hz, cfg.laser_noise.exponent, cfg.fs),
-            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs),
+            laser: PowerLawNoise::new(
+                cfg.laser_noise.asd_at_1hz,
+                cfg.laser_noise.exponent,
+                cfg.fs,
+            )?,
+            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs)?,
             on: cfg.sources,
             da,
             dgm,

@@ -30,7 +30,6 @@ pub mod econ;
 pub mod hifi;
 pub mod output;
 pub mod sink;
-mod standin;
 
 pub use config::{DopplerInput, Model, NoiseSpec, SimConfig, Sources};
 pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop, Paths};
