@@ -32,9 +32,11 @@ impl DiscreteLoop<'_> {
             DiscreteLoop::Hifi(h) => {
                 let fs = h.fs;
                 let z2t = Complex64::from_polar(1.0, -2.0 * PI * f * (2 * h.delay) as f64 / fs);
-                h.gm.response_hz(f) * h.act.response_hz(f) * (1.0 - z2t * self.repeater_tracking(f))
+                h.gm.sys.response_hz(f)
+                    * h.act.sys.response_hz(f)
+                    * (1.0 - z2t * self.repeater_tracking(f))
             }
-            DiscreteLoop::Econ(e) => e.gm.response_hz(f) * e.arm.response_hz(f),
+            DiscreteLoop::Econ(e) => e.gm.sys.response_hz(f) * e.arm.sys.response_hz(f),
         }
     }
 
@@ -50,7 +52,7 @@ impl DiscreteLoop<'_> {
         match self {
             DiscreteLoop::Hifi(h) => {
                 // nu_m (1 + L) = nfm - A G [shm - z^-T S nfr + z^-T R shr - (1 + z^-T R) D]
-                let ag = h.act.response_hz(f) * h.gm.response_hz(f) * cl;
+                let ag = h.act.sys.response_hz(f) * h.gm.sys.response_hz(f) * cl;
                 let zt = Complex64::from_polar(1.0, -2.0 * PI * f * h.delay as f64 / h.fs);
                 let lr = self.repeater_open_loop(f);
                 let (r, s) = (lr / (1.0 + lr), 1.0 / (1.0 + lr));
@@ -64,7 +66,7 @@ impl DiscreteLoop<'_> {
             }
             DiscreteLoop::Econ(e) => {
                 // nu (1 + L) = nfm - G (shm - 2 D)
-                let g = e.gm.response_hz(f) * cl;
+                let g = e.gm.sys.response_hz(f) * cl;
                 Paths {
                     master_laser: cl,
                     repeater_laser: Complex64::new(0.0, 0.0),
@@ -79,7 +81,7 @@ impl DiscreteLoop<'_> {
     /// The repeater's open loop `A G_r` (hifi; zero for econ).
     pub fn repeater_open_loop(&self, f: f64) -> Complex64 {
         match self {
-            DiscreteLoop::Hifi(h) => h.act.response_hz(f) * h.gr.response_hz(f),
+            DiscreteLoop::Hifi(h) => h.act.sys.response_hz(f) * h.gr.sys.response_hz(f),
             DiscreteLoop::Econ(_) => Complex64::new(0.0, 0.0),
         }
     }

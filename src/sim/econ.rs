@@ -9,6 +9,7 @@
 //! Channels: `repeater` and `beat_repeater` have no meaning here and are **NaN**;
 //! `doppler` is the round-trip Doppler `2 D(t)`; `error` before the lock is the beat note.
 
+use super::block::Block;
 use super::config::{stream, SimConfig};
 use super::sink::Frame;
 use super::Core;
@@ -19,8 +20,8 @@ use crate::Result;
 /// The discretised economized model (immutable).
 #[derive(Debug, Clone)]
 pub struct Econ {
-    pub(crate) gm: System,
-    pub(crate) arm: System,
+    pub(crate) gm: Block,
+    pub(crate) arm: Block,
     laser: PowerLawNoise,
     shot: PowerLawNoise,
     on: super::Sources,
@@ -41,7 +42,8 @@ impl Econ {
         // Prewarped: every controller corner below Nyquist lands exactly.
         let gm = System::from_lti(&cfg.controller, cfg.fs, Method::BilinearPrewarp)?;
         let arm = System::from_lti(&cfg.arm, cfg.fs, Method::BilinearPrewarp)?;
-        let (dg, dt) = (gm.feedthrough(), arm.feedthrough());
+        let (gm, arm) = (Block::new(gm), Block::new(arm));
+        let (dg, dt) = (gm.d, arm.d);
         Ok(Econ {
             laser: PowerLawNoise::new(
                 cfg.laser_noise.asd_at_1hz,
@@ -90,15 +92,17 @@ impl Core for Econ {
         };
         if CLOSED {
             // nu = nfm - dg err - fg, err = dt nu + ft - rt + shm - hold.
-            let ft = self.arm.free_output(&st.arm);
-            let fg = self.gm.free_output(&st.gm);
+            let ft = self.arm.free_step(&mut st.arm);
+            let fg = self.gm.free_step(&mut st.gm);
             let nu = (nfm - fg - self.dg * (ft - rt + shm - hold)) * self.inv;
-            let beat = self.arm.step(&mut st.arm, nu) - rt + shm;
+            self.arm.apply(&mut st.arm, nu);
+            let beat = self.arm.d * nu + ft - rt + shm;
             let err = beat - hold;
-            let cmd = -self.gm.step(&mut st.gm, err);
+            let cmd = -(self.dg * err + fg);
+            self.gm.apply(&mut st.gm, err);
             [nfm + cmd, nfm, err, cmd, f64::NAN, beat, f64::NAN, rt]
         } else {
-            let beat = self.arm.step(&mut st.arm, nfm) - rt + shm;
+            let beat = self.arm.sys.step(&mut st.arm, nfm) - rt + shm;
             [nfm, nfm, beat, 0.0, f64::NAN, beat, f64::NAN, rt]
         }
     }

@@ -18,6 +18,7 @@
 //! not running), `command` is 0 then; `doppler` is the round-trip Doppler along the
 //! light's path, `D(t) + D(t - T)` (with `D` zero before t = 0, like the empty link).
 
+use super::block::Block;
 use super::config::{stream, SimConfig};
 use super::sink::Frame;
 use super::Core;
@@ -29,9 +30,9 @@ use crate::Result;
 /// The discretised high-fidelity model (immutable).
 #[derive(Debug, Clone)]
 pub struct Hifi {
-    pub(crate) gm: System,
-    pub(crate) gr: System,
-    pub(crate) act: System,
+    pub(crate) gm: Block,
+    pub(crate) gr: Block,
+    pub(crate) act: Block,
     pub(crate) delay: usize,
     pub(crate) fs: f64,
     laser: PowerLawNoise,
@@ -69,7 +70,8 @@ impl Hifi {
         // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (MODEL.md 4).
         let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
         let act = System::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
-        let (da, dgm, dgr) = (act.feedthrough(), gm.feedthrough(), gr.feedthrough());
+        let (gm, gr, act) = (Block::new(gm), Block::new(gr), Block::new(act));
+        let (da, dgm, dgr) = (act.d, gm.d, gr.d);
         Ok(Hifi {
             delay: cfg.delay_samples()?,
             fs: cfg.fs,
@@ -136,25 +138,30 @@ impl Core for Hifi {
 
         // Repeater: nu_r = nfr + fa + da cmd, cmd = -(dgr beat + fg), beat = nu_r - in_r + shr.
         let in_r = st.to_repeater.peek() + d;
-        let fa = self.act.free_output(&st.ar);
-        let fg = self.gr.free_output(&st.gr);
+        // (free responses first; `apply` then adds the solved inputs: see `block`)
+        let fa = self.act.free_step(&mut st.ar);
+        let fg = self.gr.free_step(&mut st.gr);
         let nu_r = (nfr + fa - da * fg - da * self.dgr * (shr - in_r)) * self.inv_r;
         let beat_r = nu_r - in_r + shr;
-        let cmd_r = -self.gr.step(&mut st.gr, beat_r);
-        let nu_r = nfr + self.act.step(&mut st.ar, cmd_r);
+        let cmd_r = -(self.dgr * beat_r + fg);
+        self.gr.apply(&mut st.gr, beat_r);
+        self.act.apply(&mut st.ar, cmd_r);
+        let nu_r = nfr + fa + da * cmd_r;
 
         // Master, the same with err = beat - hold once locked.
         let in_m = st.to_master.peek() + d;
         let (nu_m, beat_m, err, cmd) = if CLOSED {
-            let fa = self.act.free_output(&st.am);
-            let fg = self.gm.free_output(&st.gm);
+            let fa = self.act.free_step(&mut st.am);
+            let fg = self.gm.free_step(&mut st.gm);
             let nu = (nfm + fa - da * fg - da * self.dgm * (shm - in_m - hold)) * self.inv_m;
             let beat = nu - in_m + shm;
             let err = beat - hold;
-            let cmd = -self.gm.step(&mut st.gm, err);
-            (nfm + self.act.step(&mut st.am, cmd), beat, err, cmd)
+            let cmd = -(self.dgm * err + fg);
+            self.gm.apply(&mut st.gm, err);
+            self.act.apply(&mut st.am, cmd);
+            (nfm + fa + da * cmd, beat, err, cmd)
         } else {
-            let nu = nfm + self.act.step(&mut st.am, 0.0);
+            let nu = nfm + self.act.free_step(&mut st.am);
             let beat = nu - in_m + shm;
             (nu, beat, beat, 0.0)
         };

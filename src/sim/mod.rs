@@ -24,6 +24,7 @@
 //! assert_eq!(sink.frames.len(), 40);
 //! ```
 
+mod block;
 pub mod config;
 pub mod discrete_loop;
 pub mod econ;
