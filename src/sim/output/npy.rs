@@ -1,0 +1,122 @@
+//! Streaming `.npy` column files and their packing into a `.npz`.
+//!
+//! Each column is written to its own raw `.npy` file (format 1.0, little-endian `f64`, 1-D)
+//! whose header has a fixed size, so the shape can be patched in place at any time: while a
+//! run goes on the header is patched at every checkpoint, so even a killed process leaves
+//! readable column files. On close the columns are copied into a zip (stored, no
+//! compression; CRC32 by the `zip` crate), which is what `numpy.load` reads as an `.npz`.
+
+use crate::{Error, Result};
+use std::fs::File;
+use std::io::{Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+/// Size of the fixed `.npy` header, bytes (a multiple of 64 as numpy prefers; room for any
+/// `u64` length).
+pub const HEADER_LEN: usize = 128;
+
+/// The `.npy` 1.0 header of a 1-D little-endian f64 array of `len` elements, padded with
+/// spaces to [`HEADER_LEN`] bytes.
+pub fn header(len: u64) -> [u8; HEADER_LEN] {
+    let mut h = [b' '; HEADER_LEN];
+    h[..6].copy_from_slice(b"\x93NUMPY");
+    h[6] = 1;
+    h[7] = 0;
+    let dict_len = (HEADER_LEN - 10) as u16;
+    h[8..10].copy_from_slice(&dict_len.to_le_bytes());
+    let dict = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({len},), }}");
+    h[10..10 + dict.len()].copy_from_slice(dict.as_bytes());
+    h[HEADER_LEN - 1] = b'\n';
+    h
+}
+
+/// One column being written: a raw `.npy` file and a fixed-capacity byte buffer.
+#[derive(Debug)]
+pub struct Column {
+    path: PathBuf,
+    file: File,
+    buf: Vec<u8>,
+    /// Elements written to the file (not counting the buffer).
+    flushed: u64,
+}
+
+impl Column {
+    /// Creates `path` with a header for zero elements; `block` elements are buffered.
+    pub fn create(path: &Path, block: usize) -> Result<Self> {
+        let mut file = File::create(path).map_err(|e| Error::io(path, e))?;
+        file.write_all(&header(0)).map_err(|e| Error::io(path, e))?;
+        Ok(Column {
+            path: path.to_path_buf(),
+            file,
+            buf: Vec::with_capacity(block * 8),
+            flushed: 0,
+        })
+    }
+
+    /// Appends one value (to the buffer; the caller flushes when the block is full).
+    #[inline(always)]
+    pub fn push(&mut self, x: f64) {
+        self.buf.extend_from_slice(&x.to_le_bytes());
+    }
+
+    /// Writes the buffer to the file.
+    pub fn flush(&mut self) -> Result<()> {
+        if !self.buf.is_empty() {
+            self.file
+                .write_all(&self.buf)
+                .map_err(|e| Error::io(&self.path, e))?;
+            self.flushed += (self.buf.len() / 8) as u64;
+            self.buf.clear();
+        }
+        Ok(())
+    }
+
+    /// Flushes and patches the header with the number of elements written so far, so the
+    /// file is a valid `.npy` as it stands.
+    pub fn checkpoint(&mut self) -> Result<()> {
+        self.flush()?;
+        let io = |e| Error::io(&self.path, e);
+        self.file.seek(SeekFrom::Start(0)).map_err(io)?;
+        self.file.write_all(&header(self.flushed)).map_err(io)?;
+        self.file.seek(SeekFrom::End(0)).map_err(io)?;
+        Ok(())
+    }
+
+    /// Capacity of the buffer, bytes (constant: it never grows).
+    pub fn buffer_capacity(&self) -> usize {
+        self.buf.capacity()
+    }
+
+    /// The column file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// Packs `.npy` files into the `.npz` at `dest` (stored entries, named after each file),
+/// writing to a temporary name first and renaming, so `dest` is never half-written.
+pub fn pack_npz(dest: &Path, parts: &[PathBuf]) -> Result<()> {
+    use zip::write::SimpleFileOptions;
+    let tmp = dest.with_extension("npz.tmp");
+    let zerr = |e: zip::result::ZipError| Error::io(&tmp, std::io::Error::other(e));
+    let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    let mut zip = zip::ZipWriter::new(std::io::BufWriter::with_capacity(1 << 20, file));
+    for part in parts {
+        let name = part
+            .file_name()
+            .and_then(|n| n.to_str())
+            .ok_or_else(|| Error::failed(format!("bad part name {}", part.display())))?;
+        let mut src = File::open(part).map_err(|e| Error::io(part, e))?;
+        let size = src.metadata().map_err(|e| Error::io(part, e))?.len();
+        let opts = SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored)
+            .large_file(size >= u32::MAX as u64 / 2);
+        zip.start_file(name, opts).map_err(zerr)?;
+        std::io::copy(&mut src, &mut zip).map_err(|e| Error::io(part, e))?;
+    }
+    let mut w = zip.finish().map_err(zerr)?;
+    w.flush().map_err(|e| Error::io(&tmp, e))?;
+    drop(w);
+    std::fs::rename(&tmp, dest).map_err(|e| Error::io(dest, e))?;
+    Ok(())
+}
