@@ -206,3 +206,39 @@ fn npy_header_is_fixed_size_and_numpy_shaped() {
         assert!(text.ends_with('\n'));
     }
 }
+
+#[test]
+fn filter_decimator_time_stamps_match_a_slow_sine() {
+    use armlock::sim::output::Decimate;
+    let dir = tempfile::tempdir().unwrap();
+    let fs = 4000.0;
+    let f0 = 1.3; // inside the passband (0.4 * 10 Hz = 4 Hz)
+    let w0 = 2.0 * std::f64::consts::PI * f0;
+    let down = Decimate::new(fs, 10.0).unwrap();
+    let delay = down.decimator().delay_s();
+    let mut w = RunWriter::create(dir.path(), info(fs, 100.0), down, WriterOptions::default())
+        .unwrap();
+    let n = 400_000u64;
+    for k in 0..n {
+        let s = (w0 * k as f64 / fs).sin();
+        w.push(&[s; NCHAN]).unwrap();
+    }
+    let m = w.finish(&Ok(Outcome::Completed)).unwrap();
+    assert_eq!(m.samples_saved, n / 400);
+    assert_eq!(m.decimator_delay_s, delay);
+    let t = read(dir.path(), "t");
+    let y = read(dir.path(), "doppler");
+    for (k, tk) in t.iter().enumerate() {
+        assert_eq!(*tk, (400 * k + 399) as f64 / fs - delay);
+    }
+    // Passband ripple 0.01 dB: |gain - 1| <= 1.2e-3; a time-stamp error dt adds w0 * dt.
+    // Skip the start-up transient (the filter's span, twice its delay).
+    let bound = 10f64.powf(0.01 / 20.0) - 1.0 + 1e-5;
+    let mut worst: f64 = 0.0;
+    for (tk, yk) in t.iter().zip(&y).filter(|(tk, _)| **tk > 2.0 * delay + 1.0) {
+        worst = worst.max((yk - (w0 * tk).sin()).abs());
+    }
+    assert!(worst < bound, "worst {worst} > {bound}");
+    // Forgetting the delay would be an error of w0 * delay, far above the bound.
+    assert!(w0 * delay > 10.0 * bound, "delay {delay} s too small to test");
+}

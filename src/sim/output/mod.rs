@@ -89,6 +89,85 @@ impl Downsample for FullRate {
     }
 }
 
+/// The filter crate's anti-alias [`Decimator`](crate::filter::Decimator) on all eight
+/// channels (passband flat to 0.4 of the output rate within 0.01 dB, stopband >= 100 dB).
+#[derive(Debug, Clone)]
+pub struct Decimate {
+    dec: crate::filter::Decimator,
+    st: crate::filter::DecimatorState,
+}
+
+impl Decimate {
+    /// From `fs_in` to `fs_out` Hz (an error unless the filter module can make that ratio).
+    pub fn new(fs_in: f64, fs_out: f64) -> Result<Self> {
+        let dec = crate::filter::Decimator::new(fs_in, fs_out)?;
+        let st = dec.state(NCHAN);
+        Ok(Decimate { dec, st })
+    }
+
+    /// The decimator (its response, delay, stages).
+    pub fn decimator(&self) -> &crate::filter::Decimator {
+        &self.dec
+    }
+}
+
+impl Downsample for Decimate {
+    #[inline(always)]
+    fn push<'a>(&'a mut self, frame: &'a Frame) -> Option<&'a Frame> {
+        // The state has NCHAN channels, so the conversion always succeeds.
+        self.dec
+            .push(&mut self.st, frame)
+            .and_then(|y| y.try_into().ok())
+    }
+    fn rate_out(&self, _fs_in: f64) -> f64 {
+        self.dec.fs_out()
+    }
+    fn delay_s(&self) -> f64 {
+        self.dec.delay_s()
+    }
+}
+
+/// What the CLI saves with: every sample, or decimated (one type, chosen at run time; the
+/// `match` per sample is perfectly predicted).
+#[derive(Debug, Clone)]
+pub enum Saver {
+    Full(FullRate),
+    Decimated(Box<Decimate>),
+}
+
+impl Saver {
+    /// `save_rate_hz` `None` or equal to `fs_in`: full rate; otherwise a [`Decimate`].
+    pub fn new(fs_in: f64, save_rate_hz: Option<f64>) -> Result<Self> {
+        match save_rate_hz {
+            None => Ok(Saver::Full(FullRate)),
+            Some(r) if r == fs_in => Ok(Saver::Full(FullRate)),
+            Some(r) => Ok(Saver::Decimated(Box::new(Decimate::new(fs_in, r)?))),
+        }
+    }
+}
+
+impl Downsample for Saver {
+    #[inline(always)]
+    fn push<'a>(&'a mut self, frame: &'a Frame) -> Option<&'a Frame> {
+        match self {
+            Saver::Full(f) => f.push(frame),
+            Saver::Decimated(d) => d.push(frame),
+        }
+    }
+    fn rate_out(&self, fs_in: f64) -> f64 {
+        match self {
+            Saver::Full(f) => f.rate_out(fs_in),
+            Saver::Decimated(d) => d.rate_out(fs_in),
+        }
+    }
+    fn delay_s(&self) -> f64 {
+        match self {
+            Saver::Full(f) => f.delay_s(),
+            Saver::Decimated(d) => d.delay_s(),
+        }
+    }
+}
+
 /// Options of a [`RunWriter`].
 #[derive(Debug, Clone, Copy)]
 pub struct WriterOptions {
