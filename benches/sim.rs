@@ -2,11 +2,12 @@
 //!
 //! Throughput of the two models on the `grace-fo` design with every noise source on,
 //! one core: the model alone (frames consumed by `black_box`) and with the 8-channel
-//! anti-alias decimation to 10 Hz and in-memory output (the path of the paper's long runs).
+//! anti-alias decimation to 10 Hz and the `.npy`/`.npz` writer of `armlock simulate`
+//! (`RunWriter<Decimate>` into a temporary directory: the path of the paper's long runs).
 
 use armlock::design::Design;
-use armlock::filter::{Decimator, DecimatorState};
-use armlock::sim::sink::{Control, Frame, FrameSink, NCHAN};
+use armlock::sim::output::{Decimate, RunInfo, RunWriter, WriterOptions};
+use armlock::sim::sink::{Control, Frame, FrameSink, Outcome};
 use armlock::sim::{Model, SimConfig, Simulation};
 use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
@@ -21,22 +22,6 @@ impl FrameSink for Discard {
     #[inline]
     fn push(&mut self, f: &Frame) -> armlock::Result<()> {
         black_box(f);
-        Ok(())
-    }
-}
-
-/// Decimates every channel to 10 Hz and keeps the output in memory.
-struct Decimate<'a> {
-    dec: &'a Decimator,
-    st: DecimatorState,
-    out: Vec<f64>,
-}
-impl FrameSink for Decimate<'_> {
-    #[inline]
-    fn push(&mut self, f: &Frame) -> armlock::Result<()> {
-        if let Some(y) = self.dec.push(&mut self.st, f) {
-            self.out.extend_from_slice(y);
-        }
         Ok(())
     }
 }
@@ -57,17 +42,22 @@ fn hifi_model(b: Bencher) {
 }
 
 #[divan::bench(sample_count = 10)]
-fn hifi_decimated_10hz(b: Bencher) {
+fn hifi_written_10hz(b: Bencher) {
     let s = sim(Model::Hifi, HIFI_S);
-    let dec = Decimator::new(s.config().fs, 10.0).unwrap();
+    let fs = s.config().fs;
+    let dir = tempfile::tempdir().unwrap();
     b.counter(ItemsCount::new(s.config().samples())).bench(|| {
-        let mut k = Decimate {
-            dec: &dec,
-            st: dec.state(NCHAN),
-            out: Vec::new(),
+        let info = RunInfo {
+            model: "bench".into(),
+            sample_rate_hz: fs,
+            duration_requested_s: s.config().duration_s,
+            ..Default::default()
         };
-        s.run(1, &mut k, Control::default()).unwrap();
-        k.out
+        let down = Decimate::new(fs, 10.0).unwrap();
+        let mut w = RunWriter::create(dir.path(), info, down, WriterOptions::default()).unwrap();
+        let r = s.run(1, &mut w, Control::default());
+        assert_eq!(r.as_ref().ok(), Some(&Outcome::Completed));
+        w.finish(&r).unwrap()
     });
 }
 
@@ -79,16 +69,21 @@ fn econ_model(b: Bencher) {
 }
 
 #[divan::bench(sample_count = 10)]
-fn econ_decimated_10hz(b: Bencher) {
+fn econ_written_10hz(b: Bencher) {
     let s = sim(Model::Econ, ECON_S);
-    let dec = Decimator::new(s.config().fs, 10.0).unwrap();
+    let fs = s.config().fs;
+    let dir = tempfile::tempdir().unwrap();
     b.counter(ItemsCount::new(s.config().samples())).bench(|| {
-        let mut k = Decimate {
-            dec: &dec,
-            st: dec.state(NCHAN),
-            out: Vec::new(),
+        let info = RunInfo {
+            model: "bench".into(),
+            sample_rate_hz: fs,
+            duration_requested_s: s.config().duration_s,
+            ..Default::default()
         };
-        s.run(1, &mut k, Control::default()).unwrap();
-        k.out
+        let down = Decimate::new(fs, 10.0).unwrap();
+        let mut w = RunWriter::create(dir.path(), info, down, WriterOptions::default()).unwrap();
+        let r = s.run(1, &mut w, Control::default());
+        assert_eq!(r.as_ref().ok(), Some(&Outcome::Completed));
+        w.finish(&r).unwrap()
     });
 }
