@@ -1,5 +1,89 @@
-//! Benchmarks (divan). Run with `cargo bench`.
+//! Benchmarks (divan). Run with `cargo bench --bench sim`.
+//!
+//! Throughput of the two models on the `grace-fo` design with every noise source on,
+//! one core: the model alone (frames consumed by `black_box`) and with the 8-channel
+//! anti-alias decimation to 10 Hz and the `.npy`/`.npz` writer of `armlock simulate`
+//! (`RunWriter<Decimate>` into a temporary directory: the path of the paper's long runs).
+
+use armlock::design::Design;
+use armlock::sim::output::{Decimate, RunInfo, RunWriter, WriterOptions};
+use armlock::sim::sink::{Control, Frame, FrameSink, Outcome};
+use armlock::sim::{Model, SimConfig, Simulation};
+use divan::counter::ItemsCount;
+use divan::{black_box, Bencher};
 
 fn main() {
     divan::main();
+}
+
+/// Frames go nowhere (measures the model).
+struct Discard;
+impl FrameSink for Discard {
+    #[inline]
+    fn push(&mut self, f: &Frame) -> armlock::Result<()> {
+        black_box(f);
+        Ok(())
+    }
+}
+
+fn sim(model: Model, duration_s: f64) -> Simulation {
+    let d = Design::preset("grace-fo").unwrap();
+    Simulation::new(&SimConfig::from_design(&d, model, duration_s, 1).unwrap()).unwrap()
+}
+
+const HIFI_S: f64 = 2.0;
+const ECON_S: f64 = 500.0;
+
+#[divan::bench(sample_count = 10)]
+fn hifi_model(b: Bencher) {
+    let s = sim(Model::Hifi, HIFI_S);
+    b.counter(ItemsCount::new(s.config().samples()))
+        .bench(|| s.run(1, &mut Discard, Control::default()).unwrap());
+}
+
+#[divan::bench(sample_count = 10)]
+fn hifi_written_10hz(b: Bencher) {
+    let s = sim(Model::Hifi, HIFI_S);
+    let fs = s.config().fs;
+    let dir = tempfile::tempdir().unwrap();
+    b.counter(ItemsCount::new(s.config().samples())).bench(|| {
+        let info = RunInfo {
+            model: "bench".into(),
+            sample_rate_hz: fs,
+            duration_requested_s: s.config().duration_s,
+            ..Default::default()
+        };
+        let down = Decimate::new(fs, 10.0).unwrap();
+        let mut w = RunWriter::create(dir.path(), info, down, WriterOptions::default()).unwrap();
+        let r = s.run(1, &mut w, Control::default());
+        assert_eq!(r.as_ref().ok(), Some(&Outcome::Completed));
+        w.finish(&r).unwrap()
+    });
+}
+
+#[divan::bench(sample_count = 10)]
+fn econ_model(b: Bencher) {
+    let s = sim(Model::Econ, ECON_S);
+    b.counter(ItemsCount::new(s.config().samples()))
+        .bench(|| s.run(1, &mut Discard, Control::default()).unwrap());
+}
+
+#[divan::bench(sample_count = 10)]
+fn econ_written_10hz(b: Bencher) {
+    let s = sim(Model::Econ, ECON_S);
+    let fs = s.config().fs;
+    let dir = tempfile::tempdir().unwrap();
+    b.counter(ItemsCount::new(s.config().samples())).bench(|| {
+        let info = RunInfo {
+            model: "bench".into(),
+            sample_rate_hz: fs,
+            duration_requested_s: s.config().duration_s,
+            ..Default::default()
+        };
+        let down = Decimate::new(fs, 10.0).unwrap();
+        let mut w = RunWriter::create(dir.path(), info, down, WriterOptions::default()).unwrap();
+        let r = s.run(1, &mut w, Control::default());
+        assert_eq!(r.as_ref().ok(), Some(&Outcome::Completed));
+        w.finish(&r).unwrap()
+    });
 }
