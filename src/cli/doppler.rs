@@ -107,9 +107,147 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     write_npz(&args.out.join("doppler.npz"), &out)?;
     write_csv(&args.out.join("doppler.csv"), &out)?;
-    write_json(&args.out.join("summary.json"), &out, &summary)?;
+    let mut files = vec!["doppler.npz", "doppler.csv", "summary.json"];
+    let mut notes = Vec::new();
+    match spectra(&out) {
+        Ok(sp) => {
+            write_asd_csv(&args.out.join("doppler_asd.csv"), &sp)?;
+            files.push("doppler_asd.csv");
+            asd_figure(&sp, &out).save(&args.out, "doppler_asd")?;
+            files.extend(["doppler_asd.svg", "doppler_asd.png"]);
+        }
+        Err(e) => notes.push(format!("no spectra: {e}")),
+    }
+    series_figure(&out).save(&args.out, "doppler_series")?;
+    files.extend(["doppler_series.svg", "doppler_series.png"]);
+    write_json(
+        &args.out.join("summary.json"),
+        &out,
+        &summary,
+        &files,
+        &notes,
+    )?;
     print_summary(&out, &summary, &args.out);
+    for n in &notes {
+        println!("  note: {n}");
+    }
     Ok(())
+}
+
+/// One-way Doppler ASDs before and after the low-pass, on one frequency grid.
+struct Spectra {
+    f: Vec<f64>,
+    raw: Vec<f64>,
+    filtered: Vec<f64>,
+    nperseg: usize,
+}
+
+/// Welch (Hann, 50 % overlap, mean removed) with 2^17-sample segments (13 107 s at 10 Hz,
+/// 7.6e-5 Hz bins, 12 averages over a day), or the spectral module's default segment (>= 8
+/// averages) for shorter data.
+///
+/// Above 1 mHz the estimate is prewhitened: the Doppler spans ~14 decades between the
+/// orbital line (1e8 Hz/rtHz) and 1 Hz, more than any window's leakage allows (the orbital
+/// line's skirt would fill the band above 0.3 Hz). There the Welch estimate is of the first
+/// difference `x[k] - x[k-1]` (flatter by f), divided by the difference's exact power response
+/// `(2 sin(pi f / fs))^2`. Below 1 mHz that division would amplify the orbital line's
+/// main-lobe leakage into the lowest bins (x2 at the first bin), so the direct estimate is
+/// used. DC is dropped.
+fn spectra(o: &ChainOutput) -> armlock::Result<Spectra> {
+    use armlock::spectral::{WelchConfig, WelchPlanner};
+    const SWITCH_HZ: f64 = 1e-3;
+    let n = o.series.one_way_hz.len().saturating_sub(1);
+    let base = WelchConfig::default();
+    let nperseg = if n >= 6 << 17 {
+        1 << 17
+    } else {
+        base.segment_len(n)
+    };
+    let cfg = WelchConfig {
+        nperseg: Some(nperseg),
+        ..base
+    };
+    let fs = 1.0 / o.series.dt;
+    let mut planner = WelchPlanner::new();
+    let mut one = |x: &[f64]| -> armlock::Result<(Vec<f64>, Vec<f64>)> {
+        let d: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+        let direct = planner.welch(&x[1..], fs, &cfg)?;
+        let white = planner.welch(&d, fs, &cfg)?;
+        let asd = direct
+            .f
+            .iter()
+            .zip(direct.psd.iter().zip(&white.psd))
+            .skip(1)
+            .map(|(f, (pd, pw))| {
+                if *f < SWITCH_HZ {
+                    pd.sqrt()
+                } else {
+                    pw.sqrt() / (2.0 * (std::f64::consts::PI * f / fs).sin()).abs()
+                }
+            })
+            .collect();
+        Ok((direct.f[1..].to_vec(), asd))
+    };
+    let (f, raw) = one(&o.doppler_raw_hz)?;
+    let (_, filtered) = one(&o.series.one_way_hz)?;
+    Ok(Spectra {
+        f,
+        raw,
+        filtered,
+        nperseg,
+    })
+}
+
+fn write_asd_csv(path: &Path, s: &Spectra) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    let io = |e| Error::io(path, e);
+    writeln!(
+        w,
+        "f_hz,asd_one_way_raw_hz_rthz,asd_one_way_lowpassed_hz_rthz"
+    )
+    .map_err(io)?;
+    for i in 0..s.f.len() {
+        writeln!(w, "{:.9e},{:.9e},{:.9e}", s.f[i], s.raw[i], s.filtered[i]).map_err(io)?;
+    }
+    w.flush().map_err(io)?;
+    Ok(())
+}
+
+fn asd_figure(s: &Spectra, o: &ChainOutput) -> armlock::plot::Figure {
+    use armlock::plot::{Figure, Panel, Series, Style};
+    let f = &s.f[..];
+    Figure::new(format!(
+        "One-way Doppler ASD, {:.0} nm (Welch, {} s segments)",
+        o.config.wavelength_m * 1e9,
+        (s.nperseg as f64 * o.series.dt).round()
+    ))
+    .panel(
+        Panel::loglog("Frequency [Hz]", "Doppler ASD [Hz/√Hz]")
+            .series(Series::line("before the low-pass", f, &s.raw))
+            .series(Series::line(
+                format!("after the {}-tap FIR", o.fir.taps.len()),
+                f,
+                &s.filtered,
+            ))
+            .vline(
+                o.fir.cutoff_hz,
+                Style::new().dashed(),
+                format!("-6 dB at {} Hz", o.fir.cutoff_hz),
+            ),
+    )
+}
+
+fn series_figure(o: &ChainOutput) -> armlock::plot::Figure {
+    use armlock::plot::{Figure, Panel, Series};
+    let hours: Vec<f64> = (0..o.series.one_way_hz.len())
+        .map(|k| (o.t0_s + k as f64 * o.series.dt) / 3600.0)
+        .collect();
+    let rt: Vec<f64> = o.series.one_way_hz.iter().map(|v| 2e-6 * v).collect();
+    Figure::new(format!("Round-trip Doppler: {}", o.series.source)).panel(
+        Panel::linear("Time from first record [h]", "Round-trip Doppler [MHz]")
+            .series(Series::line("", &hours, &rt)),
+    )
 }
 
 fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
@@ -160,7 +298,13 @@ fn write_csv(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_json(path: &Path, o: &ChainOutput, s: &DopplerSummary) -> anyhow::Result<()> {
+fn write_json(
+    path: &Path,
+    o: &ChainOutput,
+    s: &DopplerSummary,
+    files: &[&str],
+    notes: &[String],
+) -> anyhow::Result<()> {
     let v = serde_json::json!({
         "source": o.series.source,
         "input": o.data.source,
@@ -175,7 +319,9 @@ fn write_json(path: &Path, o: &ChainOutput, s: &DopplerSummary) -> anyhow::Resul
         },
         "summary": s,
         "reader": o.data.report,
-        "files": ["doppler.npz", "doppler.csv", "summary.json"],
+        "files": files,
+        "notes": notes,
+        "spectra": "doppler_asd.csv: one-way Doppler ASD (one-sided, Hz/sqrt(Hz)) before and after the low-pass, Welch Hann 50 % overlap; above 1 mHz prewhitened (Welch of the first difference divided by (2 sin(pi f/fs))^2); DC dropped",
     });
     let text = serde_json::to_string_pretty(&v)?;
     std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
