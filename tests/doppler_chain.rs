@@ -320,3 +320,34 @@ fn load_doppler_defaults_to_shipped_day() {
     assert!(a.check_covers(0.0, 10_000.0).is_ok());
     assert!(a.check_covers(0.0, 90_000.0).is_err());
 }
+
+/// Real data, two routes: the KBR1B `biased_range` through the finite difference, and the
+/// product's own `range_rate` column, give the same Doppler at common times. The midpoint
+/// difference's truncation error is `h^2 r''' / 24`; over this cut `r'''` is about 2.4e-7
+/// m/s^3 (range_accl goes from 8.6e-4 to 9.8e-4 m/s^2 in 500 s), so 2.5e-7 m/s (0.23 Hz one
+/// way) with h = 5 s. The bound, 5e-6 m/s (4.7 Hz, 1e-5 of the 0.43 MHz swing), allows for
+/// r''' varying inside the cut and for the CRN-filtered product's own derivative not being
+/// exactly the difference of its printed range; measured: 0.9 Hz.
+#[test]
+fn kbr_range_and_range_rate_agree() {
+    use armlock::link::readers::{read_str, L1bQuantity, ReadOptions};
+    let kbr = include_str!("../fixtures/doppler/KBR1B_2023-06-01_Y_04.txt");
+    let cfg = ChainConfig::default();
+    let a = run_chain(read_str(kbr, "kbr", &ReadOptions::default()).unwrap(), &cfg).unwrap();
+    let opts = ReadOptions {
+        l1b_quantity: L1bQuantity::RangeRate,
+        ..Default::default()
+    };
+    let b = run_chain(read_str(kbr, "kbr", &opts).unwrap(), &cfg).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut count = 0;
+    for k in 0..a.series.one_way_hz.len() {
+        let t = a.t0_s + k as f64 * a.series.dt; // data time
+        if let Some(vb) = b.series.one_way_at(t - b.t0_s) {
+            worst = worst.max((a.series.one_way_hz[k] - vb).abs());
+            count += 1;
+        }
+    }
+    assert!(count > 4000, "{count}");
+    assert!(worst < 5e-6 / LAMBDA, "worst {worst} Hz");
+}
