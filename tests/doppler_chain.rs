@@ -351,3 +351,23 @@ fn kbr_range_and_range_rate_agree() {
     assert!(count > 4000, "{count}");
     assert!(worst < 5e-6 / LAMBDA, "worst {worst} Hz");
 }
+
+/// Range-rate data already at 10 Hz pass the interpolation unchanged (the grid is the knots),
+/// so the raw Doppler is exactly -rate / lambda sample by sample, and the series' t = 0 is
+/// the FIR delay (6.35 s) after the first record.
+#[test]
+fn ten_hz_range_rate_is_not_reinterpolated() {
+    let t: Vec<f64> = (0..2000).map(|i| i as f64 * 0.1).collect();
+    let v: Vec<f64> = t
+        .iter()
+        .map(|t| (0.37 * t).sin() + 0.1 * (3.1 * t).cos())
+        .collect();
+    let mut d = range_data(t, v.clone());
+    d.kind = Kind::RangeRate;
+    let out = run_chain(d, &ChainConfig::default()).unwrap();
+    assert_eq!(out.doppler_raw_hz.len(), v.len());
+    for (r, x) in out.doppler_raw_hz.iter().zip(&v) {
+        assert!((r + x / LAMBDA).abs() < 1e-9 * (1.0 / LAMBDA));
+    }
+    assert!((out.t0_s - 6.35).abs() < 1e-9);
+}

@@ -10,7 +10,8 @@
 //!    only where it has full support: the first and last `taps - 1` samples are trimmed, not
 //!    padded. Its group delay `(taps - 1)/2` samples is compensated exactly: the spline grid is
 //!    offset by half a sample for an even tap count, so the filtered samples fall on whole
-//!    multiples of `1/rate` from the first record.
+//!    multiples of `1/rate` from the first record. (Data already at the chain rate keep their
+//!    own knots instead, so no interpolation happens; `t0_s` then carries the half sample.)
 //!
 //! The result is a [`DopplerSeries`] whose `t = 0` is [`ChainOutput::t0_s`] seconds after the
 //! data's first record. Simulations interpolate it linearly ([`DopplerSeries::one_way_at`]).
@@ -381,7 +382,17 @@ pub fn run_chain(data: RangingData, cfg: &ChainConfig) -> Result<ChainOutput> {
     let delay = fir.delay_samples();
     let frac = delay - delay.floor();
     let (first, last) = (rate_t[0], rate_t[rate_t.len() - 1]);
-    let start = dt * ((first / dt - frac - 1e-9).ceil() + frac);
+    // Data already at the chain rate keep their own knots (the spline is then the identity);
+    // the output times are then knot times + delay, possibly half a sample off the 0.1 s grid.
+    let knots_on_grid = rate_t.len() > 1
+        && rate_t
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - dt).abs() < 1e-9 * dt);
+    let start = if knots_on_grid {
+        first
+    } else {
+        dt * ((first / dt - frac - 1e-9).ceil() + frac)
+    };
     let n_grid = if last >= start {
         ((last - start) / dt + 1e-9).floor() as usize + 1
     } else {
@@ -403,7 +414,11 @@ pub fn run_chain(data: RangingData, cfg: &ChainConfig) -> Result<ChainOutput> {
     let spline = CubicSpline::natural(&rate_t, &doppler_knots)?;
     let raw = spline.eval_grid(start, dt, n_grid);
     let filtered = fir.filter_valid(&raw);
-    let t0 = ((start + delay * dt) / dt).round() * dt;
+    let t0 = if knots_on_grid {
+        start + delay * dt
+    } else {
+        ((start + delay * dt) / dt).round() * dt
+    };
     let source = match &data.start_time {
         Some(s) => format!("{} (t = 0 at {s} + {t0:.1} s)", data.source),
         None => format!("{} (t = 0 at its first record + {t0:.1} s)", data.source),
