@@ -244,7 +244,11 @@ fn series_figure(o: &ChainOutput) -> armlock::plot::Figure {
         .map(|k| (o.t0_s + k as f64 * o.series.dt) / 3600.0)
         .collect();
     let rt: Vec<f64> = o.series.one_way_hz.iter().map(|v| 2e-6 * v).collect();
-    Figure::new(format!("Round-trip Doppler: {}", o.series.source)).panel(
+    let name = Path::new(&o.data.source)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| o.data.source.clone());
+    Figure::new(format!("Round-trip Doppler, {name}")).panel(
         Panel::linear("Time from first record [h]", "Round-trip Doppler [MHz]")
             .series(Series::line("", &hours, &rt)),
     )
