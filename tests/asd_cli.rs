@@ -210,3 +210,33 @@ fn bad_input_exits_2_naming_the_problem() {
         "unknown window",
     );
 }
+
+#[test]
+fn stitch_two_rates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (slow, fast) = (tmp.path().join("slow"), tmp.path().join("fast"));
+    write_run(&slow, 10.0, 20_000);
+    write_run(&fast, 1000.0, 20_000);
+    let out = tmp.path().join("o");
+    let o = armlock(&[
+        slow.join("run.npz").to_str().unwrap(),
+        fast.join("run.npz").to_str().unwrap(),
+        "--channel",
+        "a",
+        "--jdes",
+        "100",
+        "--stitch",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("seam at"), "{err}");
+    let csv = std::fs::read_to_string(out.join("asd.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",stitched"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("asd.json")).unwrap()).unwrap();
+    let seam = json["seams"][0]["f_hz"].as_f64().unwrap();
+    // Slow run valid to 0.8 * 5 Hz, fast run from 4 * 1000/20000 Hz: seam in between.
+    assert!(seam > 0.2 && seam < 4.0, "{seam}");
+}

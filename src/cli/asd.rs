@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use armlock::plot::{Figure, Legend, Panel, Series};
 use armlock::spectral::{
-    lpsd, Detrend, LpsdConfig, Method, Scaling, Spectrum, WelchConfig, WelchPlanner, Window,
+    lpsd, stitch, Detrend, LpsdConfig, Method, Scaling, Spectrum, StitchConfig, WelchConfig,
+    WelchPlanner, Window,
 };
 use armlock::{Error, Result};
 
@@ -54,6 +55,10 @@ pub struct Args {
     /// Draw the 68% uncertainty band of each trace.
     #[arg(long)]
     pub band: bool,
+    /// Also stitch all traces (different sample rates) into one, column `stitched`; each
+    /// trace is used from 4x its lowest frequency to 0.8 of its Nyquist frequency.
+    #[arg(long)]
+    pub stitch: bool,
     /// Output directory.
     #[arg(long, default_value = ".")]
     pub out: PathBuf,
@@ -110,9 +115,51 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map_err(|e| name_origin(e, &t.name))?;
         spectra.push(s);
     }
+    let mut seams = Vec::new();
+    if args.stitch {
+        let st = stitch(&spectra, &StitchConfig::default())?;
+        for s in &st.seams {
+            seams.push(serde_json::json!({
+                "f_hz": s.f_hz,
+                "from": traces[s.from].name,
+                "to": traces[s.to].name,
+            }));
+            eprintln!(
+                "asd: seam at {:.4e} Hz: {} -> {}",
+                s.f_hz, traces[s.from].name, traces[s.to].name
+            );
+        }
+        let s0 = &spectra[0];
+        spectra.push(Spectrum {
+            f: st.f,
+            psd: st.psd,
+            averages: st.averages,
+            eff_averages: st.eff_averages,
+            resolution_hz: st.resolution_hz,
+            segment_len: st.segment_len,
+            enbw_bins: s0.enbw_bins,
+            fs: spectra.iter().map(|s| s.fs).fold(0.0, f64::max),
+            window: s0.window,
+            detrend: s0.detrend,
+            overlap: s0.overlap,
+            scaling: s0.scaling,
+            method: s0.method,
+        });
+        traces.push(Trace {
+            name: "stitched".into(),
+            x: vec![],
+            fs: spectra.last().map(|s| s.fs).unwrap_or(0.0),
+        });
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     write_csv(&args.out.join("asd.csv"), &traces, &spectra)?;
-    write_json(&args.out.join("asd.json"), &traces, &spectra, method)?;
+    write_json(
+        &args.out.join("asd.json"),
+        &traces,
+        &spectra,
+        method,
+        &seams,
+    )?;
     plot(&args, &traces, &spectra)?;
     eprintln!(
         "asd: {} trace(s) -> {}",
@@ -381,7 +428,13 @@ fn range(v: impl Iterator<Item = f64>) -> [f64; 2] {
     })
 }
 
-fn write_json(path: &Path, traces: &[Trace], spectra: &[Spectrum], method: Method) -> Result<()> {
+fn write_json(
+    path: &Path,
+    traces: &[Trace],
+    spectra: &[Spectrum],
+    method: Method,
+    seams: &[serde_json::Value],
+) -> Result<()> {
     let per: Vec<serde_json::Value> = traces
         .iter()
         .zip(spectra)
@@ -409,6 +462,7 @@ fn write_json(path: &Path, traces: &[Trace], spectra: &[Spectrum], method: Metho
         "detrend": s0.detrend,
         "scaling": "one-sided amplitude spectral density, unit/sqrt(Hz)",
         "traces": per,
+        "seams": seams,
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::failed(e.to_string()))?;
     std::fs::write(path, text).map_err(|e| Error::io(path, e))

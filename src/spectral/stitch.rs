@@ -57,6 +57,10 @@ pub struct Stitched {
     pub averages: Vec<usize>,
     /// Equivalent independent averages, per point.
     pub eff_averages: Vec<f64>,
+    /// Frequency resolution, per point, Hz.
+    pub resolution_hz: Vec<f64>,
+    /// Segment length, per point, samples.
+    pub segment_len: Vec<usize>,
     /// Index of the input trace each point comes from.
     pub source: Vec<usize>,
     /// Valid band of each input trace (input order).
@@ -180,6 +184,8 @@ pub fn stitch(spectra: &[Spectrum], cfg: &StitchConfig) -> Result<Stitched> {
         psd: vec![],
         averages: vec![],
         eff_averages: vec![],
+        resolution_hz: vec![],
+        segment_len: vec![],
         source: vec![],
         bands: bands.clone(),
         seams: seams.clone(),
@@ -204,6 +210,8 @@ pub fn stitch(spectra: &[Spectrum], cfg: &StitchConfig) -> Result<Stitched> {
                 out.psd.push(s.psd[j]);
                 out.averages.push(s.averages[j]);
                 out.eff_averages.push(s.eff_averages[j]);
+                out.resolution_hz.push(s.resolution_hz[j]);
+                out.segment_len.push(s.segment_len[j]);
                 out.source.push(i);
             }
         }
