@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use armlock::plot::{Figure, Legend, Panel, Series};
+use armlock::plot::{Figure, Legend, Panel, Series, Style};
 use armlock::spectral::{
     lpsd, stitch, Detrend, LpsdConfig, Method, Scaling, Spectrum, StitchConfig, WelchConfig,
     WelchPlanner, Window,
@@ -160,7 +160,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         method,
         &seams,
     )?;
-    plot(&args, &traces, &spectra)?;
+    let seam_hz: Vec<f64> = seams.iter().filter_map(|s| s["f_hz"].as_f64()).collect();
+    plot(&args, &traces, &spectra, &seam_hz)?;
     eprintln!(
         "asd: {} trace(s) -> {}",
         traces.len(),
@@ -468,7 +469,7 @@ fn write_json(
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
 }
 
-fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum]) -> anyhow::Result<()> {
+fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum], seams: &[f64]) -> anyhow::Result<()> {
     let mut panel = Panel::loglog("Frequency [Hz]", format!("ASD [{}/√Hz]", args.unit));
     if traces.len() > 4 {
         panel = panel.legend(Legend::Outside);
@@ -482,6 +483,10 @@ fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum]) -> anyhow::Result<(
             ser = ser.with_band(&lo[k0..], &hi[k0..]);
         }
         panel = panel.series(ser);
+    }
+    for (k, &f) in seams.iter().enumerate() {
+        let label = if k == 0 { "seam" } else { "" };
+        panel = panel.vline(f, Style::new().dashed(), label);
     }
     let title = match spectra[0].method {
         Method::Lpsd => "Amplitude spectral density (LPSD)",
