@@ -412,3 +412,55 @@ pub fn lpsd(x: &[f64], fs: f64, cfg: &LpsdConfig) -> Result<Spectrum> {
         method: Method::Lpsd,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn avx2_kernel_is_bit_identical_to_the_portable_one() {
+        let avx2 = {
+            #[cfg(target_arch = "x86_64")]
+            {
+                std::arch::is_x86_feature_detected!("avx2")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            {
+                false
+            }
+        };
+        for n in [0usize, 1, 7, 8, 9, 63, 1000, 4097] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| ((i * 7919) % 1013) as f64 * 1.1e-3 - 0.5)
+                .collect();
+            let r: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
+            let c: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let a = dot3(&x, &r, &c);
+            let b = dot3_dispatch(avx2, &x, &r, &c);
+            assert_eq!(
+                (a.0.to_bits(), a.1.to_bits(), a.2.to_bits()),
+                (b.0.to_bits(), b.1.to_bits(), b.2.to_bits()),
+                "n = {n}"
+            );
+            let naive: f64 = x.iter().zip(&r).map(|(p, q)| p * q).sum();
+            assert!((a.0 - naive).abs() <= 1e-12 * (1.0 + naive.abs()) * n as f64);
+        }
+    }
+
+    #[test]
+    fn phasors_stay_exact_over_long_arrays() {
+        let n = 1 << 20;
+        let theta = 2.0 * std::f64::consts::PI * 1234.567 / n as f64;
+        let mut re = vec![0.0; n];
+        let mut im = vec![0.0; n];
+        phasors(theta, &mut re, &mut im);
+        for k in [0, 1, 63, 64, 65, 99_999, n - 1] {
+            let arg = theta * k as f64;
+            let (s, c) = arg.sin_cos();
+            // Both sides carry the rounding of the argument theta k (a few ulp of it);
+            // beyond that there is no accumulated drift.
+            let tol = 1e-15 + 4.0 * f64::EPSILON * arg;
+            assert!((re[k] - c).abs() < tol && (im[k] - s).abs() < tol, "k {k}");
+        }
+    }
+}
