@@ -216,8 +216,8 @@ fn filter_decimator_time_stamps_match_a_slow_sine() {
     let w0 = 2.0 * std::f64::consts::PI * f0;
     let down = Decimate::new(fs, 10.0).unwrap();
     let delay = down.decimator().delay_s();
-    let mut w = RunWriter::create(dir.path(), info(fs, 100.0), down, WriterOptions::default())
-        .unwrap();
+    let mut w =
+        RunWriter::create(dir.path(), info(fs, 100.0), down, WriterOptions::default()).unwrap();
     let n = 400_000u64;
     for k in 0..n {
         let s = (w0 * k as f64 / fs).sin();
@@ -240,5 +240,8 @@ fn filter_decimator_time_stamps_match_a_slow_sine() {
     }
     assert!(worst < bound, "worst {worst} > {bound}");
     // Forgetting the delay would be an error of w0 * delay, far above the bound.
-    assert!(w0 * delay > 10.0 * bound, "delay {delay} s too small to test");
+    assert!(
+        w0 * delay > 10.0 * bound,
+        "delay {delay} s too small to test"
+    );
 }
