@@ -501,7 +501,7 @@ impl Outputs {
 }
 
 impl<D: Downsample> FrameSink for RunWriter<D> {
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, frame: &Frame) -> Result<()> {
         let n = self.out.n_in;
         self.out.n_in = n + 1;

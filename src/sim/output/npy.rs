@@ -8,7 +8,7 @@
 
 use crate::{Error, Result};
 use std::fs::File;
-use std::io::{Seek, SeekFrom, Write};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Size of the fixed `.npy` header, bytes (a multiple of 64 as numpy prefers; room for any
@@ -100,7 +100,9 @@ pub fn pack_npz(dest: &Path, parts: &[PathBuf]) -> Result<()> {
     let tmp = dest.with_extension("npz.tmp");
     let zerr = |e: zip::result::ZipError| Error::io(&tmp, std::io::Error::other(e));
     let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-    let mut zip = zip::ZipWriter::new(std::io::BufWriter::with_capacity(1 << 20, file));
+    let mut zip = zip::ZipWriter::new(file);
+    // Large reads and writes: the copy is bound by the disk, not by calls.
+    let mut buf = vec![0u8; 1 << 20];
     for part in parts {
         let name = part
             .file_name()
@@ -112,7 +114,13 @@ pub fn pack_npz(dest: &Path, parts: &[PathBuf]) -> Result<()> {
             .compression_method(zip::CompressionMethod::Stored)
             .large_file(size >= u32::MAX as u64 / 2);
         zip.start_file(name, opts).map_err(zerr)?;
-        std::io::copy(&mut src, &mut zip).map_err(|e| Error::io(part, e))?;
+        loop {
+            let n = src.read(&mut buf).map_err(|e| Error::io(part, e))?;
+            if n == 0 {
+                break;
+            }
+            zip.write_all(&buf[..n]).map_err(|e| Error::io(&tmp, e))?;
+        }
     }
     let mut w = zip.finish().map_err(zerr)?;
     w.flush().map_err(|e| Error::io(&tmp, e))?;
