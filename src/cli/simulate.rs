@@ -253,11 +253,22 @@ fn progress_bar(total: u64) -> Option<ProgressBar> {
     }
     let bar = ProgressBar::new(total);
     let style = ProgressStyle::with_template(
-        "{bar:30} {percent:>3}% {human_pos}/{human_len} samples, {msg}, {per_sec}, ETA {eta}",
+        "{bar:30} {percent:>3}% {human_pos}/{human_len} samples, {msg}, ETA {eta}",
     )
     .unwrap_or_else(|_| ProgressStyle::default_bar());
     bar.set_style(style);
+    bar.set_message("starting");
     Some(bar)
+}
+
+/// `12.3 s simulated, 4.56 M samples/s` (summed over an ensemble's seeds).
+fn progress_message(done: u64, fs: f64, bar: &ProgressBar) -> String {
+    let wall = bar.elapsed().as_secs_f64().max(1e-9);
+    format!(
+        "{:.1} s simulated, {:.2} M samples/s",
+        done as f64 / fs,
+        done as f64 / wall / 1e6
+    )
 }
 
 /// Runs one seed into `dir` (the writer is created here, so each seed's output depends only
@@ -283,7 +294,7 @@ fn single(plan: &Plan, seed: u64, out: &Path) -> anyhow::Result<()> {
     let report = |done: u64| {
         if let Some(b) = &bar {
             b.set_position(done);
-            b.set_message(format!("{:.1} s simulated", done as f64 / fs));
+            b.set_message(progress_message(done, fs, b));
         }
     };
     let ctl = Control {
@@ -312,7 +323,7 @@ fn ensemble(plan: &Plan, seeds: &[u64], out: &Path) -> anyhow::Result<()> {
             let t = total.fetch_add(done - prev, Ordering::Relaxed) + done - prev;
             if let Some(b) = &bar {
                 b.set_position(t);
-                b.set_message(format!("{:.1} s simulated", t as f64 / fs));
+                b.set_message(progress_message(t, fs, b));
             }
         };
         let ctl = Control {
