@@ -115,7 +115,7 @@ fn bad_input_exits_2_with_a_message() {
 fn pulling_from_the_shipped_day() {
     let dir = tempfile::tempdir().unwrap();
     let out = armlock()
-        .args(["analyze", "--pulling", "--json", "--out"])
+        .args(["analyze", "--json", "--out"])
         .arg(dir.path())
         .output()
         .unwrap();
@@ -128,4 +128,41 @@ fn pulling_from_the_shipped_day() {
     assert!(d > 20e6 && d < 45e6, "{d}");
     // The wrap-around step of the undetrended FFT inflates it.
     assert!(p["delayed_with_wraparound_hz"].as_f64().unwrap() > 2.0 * d);
+    // The PSD-based estimates (paper eq. 3 as written) depend on the resolution, but stay in
+    // the same tens of MHz (MODEL.md: 28 to 42 MHz for 2^19 down to 2^16 samples).
+    let psd = p["psd"].as_array().unwrap();
+    assert!(psd.len() >= 3, "{psd:?}");
+    for q in psd {
+        let v = q["delayed_hz"].as_f64().unwrap();
+        assert!(v > 20e6 && v < 50e6, "{q}");
+    }
+    // The budget now carries the Doppler term.
+    let csv = std::fs::read_to_string(dir.path().join("budget.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| h.starts_with("doppler"))
+        .unwrap();
+    let dop: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert!(dop.iter().all(|v| *v >= 0.0) && dop.iter().any(|v| *v > 0.0));
+}
+
+#[test]
+fn table2_pulls_by_gigahertz() {
+    // Issue 4: with the literal Table II (70 mHz pole, lower UGF ~1.5 mHz) the gain at the
+    // orbital frequency is about a hundred times higher, so the same Doppler pulls by GHz.
+    let dir = tempfile::tempdir().unwrap();
+    let out = armlock()
+        .args(["analyze", "--design", "table2", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let d = json["doppler_pulling"]["delayed_hz"].as_f64().unwrap();
+    assert!(d > 1e9, "{d}");
 }

@@ -2,13 +2,9 @@
 
 use anyhow::Context;
 use armlock::design::Design;
-use armlock::response::analysis::PullingReport;
-use armlock::response::analysis::{analyze_design, delayed_loop, econ_loop};
+use armlock::response::analysis::{add_doppler, analyze_design, delayed_loop, econ_loop};
 use armlock::response::figures::{bode_figure, budget_figure, nyquist_figure};
-use armlock::response::{
-    db, frequency_grid, pulling_from_series, pulling_from_series_detrended, DesignAnalysis, Loop,
-    LoopReport, MarginSettings,
-};
+use armlock::response::{db, frequency_grid, DesignAnalysis, Loop, LoopReport, MarginSettings};
 use armlock::Error;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -25,10 +21,11 @@ pub struct Args {
     /// Print summary.json to stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Also estimate the Doppler pulling (paper eq. 3) from the shipped day of ranging data
-    /// (round-trip Doppler = twice the one-way), by Parseval without spectral settings.
+    /// Skip the Doppler: by default the pulling estimate (paper eq. 3) and the budget's
+    /// Doppler term use the shipped GRACE day (round-trip Doppler = twice one-way), by
+    /// Parseval on the series and from Welch PSDs at several resolutions.
     #[arg(long)]
-    pub pulling: bool,
+    pub no_doppler: bool,
     /// Lowest frequency of the analysis grid (Hz).
     #[arg(long, default_value_t = 1e-5)]
     pub f_min: f64,
@@ -69,8 +66,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let design = Design::load(&args.design)?;
     let settings = settings(&args)?;
     let mut a = analyze_design(&design, &settings);
-    if args.pulling {
-        a.doppler_pulling = Some(doppler_pulling(&design)?);
+    if !args.no_doppler {
+        let day = armlock::link::doppler::shipped_day_ref()?;
+        add_doppler(&mut a, &design, day, &settings)?;
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
 
@@ -111,28 +109,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("wrote {}", args.out.display());
     }
     Ok(())
-}
-
-/// Pulling estimates from the shipped Doppler day, for both loops.
-fn doppler_pulling(d: &Design) -> anyhow::Result<PullingReport> {
-    let day = armlock::link::doppler::shipped_day_ref()?;
-    let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
-    let lp = delayed_loop(d);
-    let econ = econ_loop(d);
-    Ok(PullingReport {
-        source: day.source.clone(),
-        duration_s: day.duration(),
-        dt_s: day.dt,
-        delayed_hz: pulling_from_series_detrended(&lp, day.dt, &x),
-        delayed_with_wraparound_hz: pulling_from_series(&lp, day.dt, &x),
-        econ_hz: econ
-            .as_ref()
-            .map(|le| pulling_from_series_detrended(le, day.dt, &x)),
-        method: "Parseval over the real FFT of the round-trip Doppler (2 x one-way), exact \
-                 G/(1+L) per bin, mean and the line through the end samples removed \
-                 (delayed_with_wraparound_hz keeps the line: the periodic extension's step)"
-            .to_string(),
-    })
 }
 
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
@@ -417,6 +393,15 @@ fn summary_text(a: &DesignAnalysis) -> String {
         );
         if let Some(e) = p.econ_hz {
             let _ = writeln!(out, "  econ loop    {:.2} MHz RMS", e / 1e6);
+        }
+        for q in &p.psd {
+            let _ = writeln!(
+                out,
+                "  from a PSD, {:>6} samples/segment ({:.2e} Hz bins): delayed loop {:.2} MHz",
+                q.nperseg,
+                q.resolution_hz,
+                q.delayed_hz / 1e6
+            );
         }
     }
     let _ = writeln!(out, "\nnoise budget (delayed loop) dominant source:");

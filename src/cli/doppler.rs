@@ -142,54 +142,18 @@ struct Spectra {
     nperseg: usize,
 }
 
-/// Welch (Hann, 50 % overlap, mean removed) with 2^17-sample segments (13 107 s at 10 Hz,
-/// 7.6e-5 Hz bins, 12 averages over a day), or the spectral module's default segment (>= 8
-/// averages) for shorter data.
-///
-/// Above 1 mHz the estimate is prewhitened: the Doppler spans ~14 decades between the
-/// orbital line (1e8 Hz/rtHz) and 1 Hz, more than any window's leakage allows (the orbital
-/// line's skirt would fill the band above 0.3 Hz). There the Welch estimate is of the first
-/// difference `x[k] - x[k-1]` (flatter by f), divided by the difference's exact power response
-/// `(2 sin(pi f / fs))^2`. Below 1 mHz that division would amplify the orbital line's
-/// main-lobe leakage into the lowest bins (x2 at the first bin), so the direct estimate is
-/// used. DC is dropped.
+/// The spectra before and after the low-pass, by [`armlock::link::doppler::doppler_asd`]
+/// (Welch, prewhitened above 1 mHz; its doc says why).
 fn spectra(o: &ChainOutput) -> armlock::Result<Spectra> {
-    use armlock::spectral::{WelchConfig, WelchPlanner};
-    const SWITCH_HZ: f64 = 1e-3;
+    use armlock::link::doppler::doppler_asd;
     let n = o.series.one_way_hz.len().saturating_sub(1);
-    let base = WelchConfig::default();
     let nperseg = if n >= 6 << 17 {
         1 << 17
     } else {
-        base.segment_len(n)
+        armlock::spectral::WelchConfig::default().segment_len(n)
     };
-    let cfg = WelchConfig {
-        nperseg: Some(nperseg),
-        ..base
-    };
-    let fs = 1.0 / o.series.dt;
-    let mut planner = WelchPlanner::new();
-    let mut one = |x: &[f64]| -> armlock::Result<(Vec<f64>, Vec<f64>)> {
-        let d: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
-        let direct = planner.welch(&x[1..], fs, &cfg)?;
-        let white = planner.welch(&d, fs, &cfg)?;
-        let asd = direct
-            .f
-            .iter()
-            .zip(direct.psd.iter().zip(&white.psd))
-            .skip(1)
-            .map(|(f, (pd, pw))| {
-                if *f < SWITCH_HZ {
-                    pd.sqrt()
-                } else {
-                    pw.sqrt() / (2.0 * (std::f64::consts::PI * f / fs).sin()).abs()
-                }
-            })
-            .collect();
-        Ok((direct.f[1..].to_vec(), asd))
-    };
-    let (f, raw) = one(&o.doppler_raw_hz)?;
-    let (_, filtered) = one(&o.series.one_way_hz)?;
+    let (f, raw) = doppler_asd(&o.doppler_raw_hz, o.series.dt, Some(nperseg))?;
+    let (_, filtered) = doppler_asd(&o.series.one_way_hz, o.series.dt, Some(nperseg))?;
     Ok(Spectra {
         f,
         raw,

@@ -658,3 +658,48 @@ mod tests {
         assert!((a - 2.0).abs() < 1e-3, "{a}");
     }
 }
+
+/// One-sided ASD (Hz/sqrt(Hz)) of a Doppler series sampled at `dt`, as `(f, asd)` without DC.
+///
+/// Welch (Hann, 50 % overlap, mean removed) with `nperseg`-sample segments (default: 2^17
+/// when the series holds at least six of them, 13 107 s at 10 Hz, else the spectral
+/// module's default of at least 8 averages). Above 1 mHz the estimate is prewhitened: the
+/// Doppler spans ~14 decades between the orbital line and 1 Hz, more than any window's
+/// leakage allows (the orbital line's skirt would fill the band above 0.3 Hz), so there the
+/// Welch estimate is of the first difference `x[k] - x[k-1]`, divided by the difference's
+/// exact power response `(2 sin(pi f / fs))^2`. Below 1 mHz that division would amplify the
+/// orbital line's main-lobe leakage into the lowest bins, so the direct estimate is used.
+pub fn doppler_asd(x: &[f64], dt: f64, nperseg: Option<usize>) -> Result<(Vec<f64>, Vec<f64>)> {
+    use crate::spectral::{WelchConfig, WelchPlanner};
+    const SWITCH_HZ: f64 = 1e-3;
+    let n = x.len().saturating_sub(1);
+    let base = WelchConfig::default();
+    let nperseg = nperseg.unwrap_or(if n >= 6 << 17 {
+        1 << 17
+    } else {
+        base.segment_len(n)
+    });
+    let cfg = WelchConfig {
+        nperseg: Some(nperseg),
+        ..base
+    };
+    let fs = 1.0 / dt;
+    let mut planner = WelchPlanner::new();
+    let d: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let direct = planner.welch(&x[1..], fs, &cfg)?;
+    let white = planner.welch(&d, fs, &cfg)?;
+    let asd = direct
+        .f
+        .iter()
+        .zip(direct.psd.iter().zip(&white.psd))
+        .skip(1)
+        .map(|(f, (pd, pw))| {
+            if *f < SWITCH_HZ {
+                pd.sqrt()
+            } else {
+                pw.sqrt() / (2.0 * (std::f64::consts::PI * f / fs).sin()).abs()
+            }
+        })
+        .collect();
+    Ok((direct.f[1..].to_vec(), asd))
+}

@@ -7,8 +7,10 @@ use super::grid::frequency_grid;
 use super::margins::{margins_on_grid, MarginSettings, Margins};
 use super::nyquist::{nyquist, NyquistVerdict};
 use super::poles::{growing_poles, PoleSearch};
+use super::pulling::{pulling_from_psd, pulling_from_series, pulling_from_series_detrended};
 use super::{Arm, Loop};
 use crate::design::{Design, NoiseSource};
+use crate::link::DopplerSeries;
 use serde::Serialize;
 
 /// Pade order used to seed the growing-pole search.
@@ -112,6 +114,96 @@ pub struct PullingReport {
     pub econ_hz: Option<f64>,
     /// The method, in words.
     pub method: String,
+    /// Paper eq. 3 on PSD estimates of the round-trip Doppler, one per Welch segment length:
+    /// the orbital line dominates, so the estimate depends on the resolution.
+    pub psd: Vec<PsdPulling>,
+}
+
+/// A PSD-based pulling estimate (paper eq. 3) and the spectral settings behind it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PsdPulling {
+    /// Welch segment length (samples).
+    pub nperseg: usize,
+    /// Frequency resolution (Hz).
+    pub resolution_hz: f64,
+    /// Settings in words.
+    pub settings: String,
+    /// Pulling of the delayed loop (Hz RMS).
+    pub delayed_hz: f64,
+}
+
+/// Doppler pulling estimates (paper eq. 3) of a design from a one-way Doppler series
+/// (round trip = twice one-way): by Parseval on the series (no spectral settings) for both
+/// loops, and from Welch PSDs of the round-trip Doppler with segments of 2^16 to 2^19
+/// samples (those that fit at least twice), by [`crate::link::doppler::doppler_asd`].
+pub fn pulling_report(d: &Design, day: &DopplerSeries) -> crate::Result<PullingReport> {
+    let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
+    let lp = delayed_loop(d);
+    let econ = econ_loop(d);
+    let mut psd = Vec::new();
+    for k in 16..=19 {
+        let nperseg = 1usize << k;
+        if 2 * nperseg > x.len() {
+            break;
+        }
+        let (f, asd) = crate::link::doppler::doppler_asd(&x, day.dt, Some(nperseg))?;
+        let p: Vec<f64> = asd.iter().map(|a| a * a).collect();
+        psd.push(PsdPulling {
+            nperseg,
+            resolution_hz: 1.0 / (nperseg as f64 * day.dt),
+            settings: format!(
+                "Welch, Hann, 50 % overlap, mean removed, {nperseg} samples per segment, \
+                 prewhitened above 1 mHz"
+            ),
+            delayed_hz: pulling_from_psd(&lp, &f, &p),
+        });
+    }
+    Ok(PullingReport {
+        source: day.source.clone(),
+        duration_s: day.duration(),
+        dt_s: day.dt,
+        delayed_hz: pulling_from_series_detrended(&lp, day.dt, &x),
+        delayed_with_wraparound_hz: pulling_from_series(&lp, day.dt, &x),
+        econ_hz: econ
+            .as_ref()
+            .map(|le| pulling_from_series_detrended(le, day.dt, &x)),
+        method: "Parseval over the real FFT of the round-trip Doppler (2 x one-way), exact \
+                 G/(1+L) per bin, mean and the line through the end samples removed \
+                 (delayed_with_wraparound_hz keeps the line: the periodic extension's step)"
+            .to_string(),
+        psd,
+    })
+}
+
+/// Adds the Doppler to an analysis: the pulling estimates and the Doppler term of the noise
+/// budget (the round-trip Doppler's ASD through `G/(1+L)`).
+pub fn add_doppler(
+    a: &mut DesignAnalysis,
+    d: &Design,
+    day: &DopplerSeries,
+    settings: &MarginSettings,
+) -> crate::Result<()> {
+    a.doppler_pulling = Some(pulling_report(d, day)?);
+    let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
+    let mut inputs = budget_inputs(d);
+    inputs.doppler = Some(crate::link::doppler::doppler_asd(&x, day.dt, None)?);
+    let lp = delayed_loop(d);
+    let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
+    a.budget = noise_budget(&lp, &inputs, &grid);
+    a.budget_dominant = dominant_sources(&a.budget);
+    Ok(())
+}
+
+/// The largest budget term near 1, 2 and 3 Hz: `(f, source, ASD)`.
+fn dominant_sources(budget: &NoiseBudget) -> Vec<(f64, String, f64)> {
+    [1.0, 2.0, 3.0]
+        .iter()
+        .map(|&f| {
+            let i = budget.f.partition_point(|&g| g < f).min(budget.f.len() - 1);
+            let (name, v) = budget.dominant(i);
+            (budget.f[i], name.to_string(), v)
+        })
+        .collect()
 }
 
 /// The delayed loop of a design.
@@ -165,14 +257,7 @@ pub fn analyze_design(d: &Design, settings: &MarginSettings) -> DesignAnalysis {
     });
     let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
     let budget = noise_budget(&lp, &budget_inputs(d), &grid);
-    let budget_dominant = [1.0, 2.0, 3.0]
-        .iter()
-        .map(|&f| {
-            let i = budget.f.partition_point(|&g| g < f).min(budget.f.len() - 1);
-            let (name, v) = budget.dominant(i);
-            (budget.f[i], name.to_string(), v)
-        })
-        .collect();
+    let budget_dominant = dominant_sources(&budget);
     DesignAnalysis {
         design: d.name.clone(),
         origin: d.origin.clone(),
