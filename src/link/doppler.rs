@@ -627,38 +627,6 @@ pub fn dominant_sinusoid(x: &[f64], dt: f64) -> Option<(f64, f64)> {
     Some((1.0 / f, p.sqrt() / gain))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn spline_reproduces_cubics_inside() {
-        // A natural spline reproduces a straight line exactly.
-        let x: Vec<f64> = (0..10).map(|i| i as f64 * 1.5).collect();
-        let y: Vec<f64> = x.iter().map(|v| 3.0 - 2.0 * v).collect();
-        let s = CubicSpline::natural(&x, &y).unwrap();
-        for t in [0.0, 0.3, 7.7, 13.5] {
-            assert!((s.eval(t) - (3.0 - 2.0 * t)).abs() < 1e-12);
-        }
-        let g = s.eval_grid(0.25, 0.5, 20);
-        for (k, v) in g.iter().enumerate() {
-            let t = 0.25 + 0.5 * k as f64;
-            assert!((v - (3.0 - 2.0 * t)).abs() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn sine_fit_finds_period() {
-        let dt = 1.0;
-        let x: Vec<f64> = (0..20_000)
-            .map(|i| 3.0 + 2.0 * (2.0 * std::f64::consts::PI * i as f64 / 5670.0 + 0.3).sin())
-            .collect();
-        let (p, a) = dominant_sinusoid(&x, dt).unwrap();
-        assert!((p - 5670.0).abs() < 0.5, "{p}");
-        assert!((a - 2.0).abs() < 1e-3, "{a}");
-    }
-}
-
 /// One-sided ASD (Hz/sqrt(Hz)) of a Doppler series sampled at `dt`, as `(f, asd)` without DC.
 ///
 /// Welch (Hann, 50 % overlap, mean removed) with `nperseg`-sample segments (default: 2^17
@@ -702,4 +670,36 @@ pub fn doppler_asd(x: &[f64], dt: f64, nperseg: Option<usize>) -> Result<(Vec<f6
         })
         .collect();
     Ok((direct.f[1..].to_vec(), asd))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spline_reproduces_cubics_inside() {
+        // A natural spline reproduces a straight line exactly.
+        let x: Vec<f64> = (0..10).map(|i| i as f64 * 1.5).collect();
+        let y: Vec<f64> = x.iter().map(|v| 3.0 - 2.0 * v).collect();
+        let s = CubicSpline::natural(&x, &y).unwrap();
+        for t in [0.0, 0.3, 7.7, 13.5] {
+            assert!((s.eval(t) - (3.0 - 2.0 * t)).abs() < 1e-12);
+        }
+        let g = s.eval_grid(0.25, 0.5, 20);
+        for (k, v) in g.iter().enumerate() {
+            let t = 0.25 + 0.5 * k as f64;
+            assert!((v - (3.0 - 2.0 * t)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn sine_fit_finds_period() {
+        let dt = 1.0;
+        let x: Vec<f64> = (0..20_000)
+            .map(|i| 3.0 + 2.0 * (2.0 * std::f64::consts::PI * i as f64 / 5670.0 + 0.3).sin())
+            .collect();
+        let (p, a) = dominant_sinusoid(&x, dt).unwrap();
+        assert!((p - 5670.0).abs() < 0.5, "{p}");
+        assert!((a - 2.0).abs() < 1e-3, "{a}");
+    }
 }
