@@ -14,10 +14,19 @@ fn grace_fo_writes_outputs_and_says_stable() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("STABLE (Nyquist: 0 encirclements"), "{text}");
-    for f in ["response.csv", "summary.json", "budget.csv", "response_econ.csv"] {
+    for f in [
+        "response.csv",
+        "summary.json",
+        "budget.csv",
+        "response_econ.csv",
+    ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
     let csv = std::fs::read_to_string(dir.path().join("response.csv")).unwrap();
@@ -43,7 +52,13 @@ fn table2_json_says_unstable_with_a_growing_pair() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["delayed"]["nyquist"]["Ok"]["stable"], false);
     assert_eq!(json["delayed"]["nyquist"]["Ok"]["encirclements"], 2);
-    assert_eq!(json["delayed"]["growing_poles"]["poles"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        json["delayed"]["growing_poles"]["poles"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
     assert_eq!(json["delayed"]["nyquist_matches_poles"], true);
 }
 
@@ -57,7 +72,10 @@ fn bad_input_exits_2_with_a_message() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no-such-design") && err.contains("grace-fo"), "{err}");
+    assert!(
+        err.contains("no-such-design") && err.contains("grace-fo"),
+        "{err}"
+    );
 
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "controller = \"G0 * \"\n").unwrap();

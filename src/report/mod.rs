@@ -1,3 +1,390 @@
 //! The paper's reproduction: `armlock reproduce` and its report.
+//!
+//! [`reproduce`] runs every part and writes `index.html` (self-contained), `report.md` with
+//! the figures as `*.svg`/`*.png`, `summary.json` (every number) and the runs under `runs/`.
+//! Each part is its own function taking the results it needs ([`freq`], [`sims`]); a part
+//! whose inputs are not available in this build (e.g. no Doppler data) is replaced by a
+//! visible "not available in this build" note and the rest still works.
+//!
+//! Every number on the page is computed in the run; the only literal numbers are the paper's
+//! claims, quoted as the paper's.
 
+pub mod freq;
 pub mod page;
+pub mod sims;
+
+use crate::design::Design;
+use crate::link::DopplerSeries;
+use crate::{Error, Result};
+use page::{Claim, Page, Section, Table, Verdict};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What to reproduce and where.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output folder (created).
+    pub out: PathBuf,
+    /// Shortened runs.
+    pub quick: bool,
+    /// The design under study (`grace-fo` by default): a preset name or a file.
+    pub design: String,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            out: PathBuf::from("armlock-report"),
+            quick: false,
+            design: "grace-fo".into(),
+        }
+    }
+}
+
+/// What [`reproduce`] produced.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The page.
+    pub page: Page,
+    /// `summary.json`'s content.
+    pub summary: Value,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Wall-clock time (s).
+    pub wall_s: f64,
+}
+
+/// A number for tables: 4 significant digits, no trailing noise.
+pub fn fmt_num(x: f64) -> String {
+    if !x.is_finite() {
+        return "n/a".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if !(1e-3..1e6).contains(&a) {
+        return format!("{x:.3e}");
+    }
+    let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// A page figure from a plot: its SVG text and its PNG bytes.
+pub fn figure(stem: &str, caption: String, fig: &crate::plot::Figure) -> Result<page::Figure> {
+    Ok(page::Figure {
+        stem: stem.into(),
+        caption,
+        svg: fig.to_svg_string()?,
+        png: fig.to_png_bytes()?,
+    })
+}
+
+/// The note every part uses when its inputs are missing.
+pub const NOT_AVAILABLE: &str = "not available in this build";
+
+/// A claim row for a quantity whose inputs are not available in this build.
+pub fn unavailable_claim(quantity: &str, paper: &str) -> Claim {
+    Claim {
+        quantity: quantity.into(),
+        paper: paper.into(),
+        ours: NOT_AVAILABLE.into(),
+        verdict: Verdict::Qualitative,
+        note: "needs the shipped GRACE Doppler day (link::doppler), not in this build".into(),
+    }
+}
+
+/// The shipped GRACE day's one-way Doppler after the paper's chain, if this build has it.
+///
+/// INTEGRATOR: replace the body by `crate::link::doppler::shipped_day().map(Some)` (or the
+/// chain's equivalent) once the `doppler` branch is merged.
+pub fn shipped_doppler() -> Result<Option<DopplerSeries>> {
+    Ok(None)
+}
+
+/// The Doppler part (paper Figure 3): spectra before/after the low-pass, peak-to-peak, period.
+/// Needs the Doppler chain; until then a note.
+fn doppler_section(
+    _dop: Option<&DopplerSeries>,
+    summary: &mut serde_json::Map<String, Value>,
+) -> Section {
+    let mut s = Section::new("Doppler input (paper Fig. 3)");
+    match _dop {
+        Some(d) => {
+            let (lo, hi) = d
+                .one_way_hz
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let period = sims::measured_period(&d.one_way_hz, d.dt);
+            s.text(format!(
+                "One-way Doppler from {}: {} s at {} Hz, peak-to-peak {} MHz, period {} s. Spectra before/after the low-pass: {NOT_AVAILABLE} (needs the doppler chain's spectra).",
+                d.source,
+                fmt_num(d.duration()),
+                fmt_num(1.0 / d.dt),
+                fmt_num((hi - lo) * 1e-6),
+                period.map_or("n/a".into(), fmt_num)
+            ));
+            summary.insert(
+                "doppler".into(),
+                json!({"source": d.source, "duration_s": d.duration(), "dt_s": d.dt,
+                       "one_way_peak_to_peak_hz": hi - lo, "period_s": period}),
+            );
+        }
+        None => {
+            s.text(format!(
+                "The Doppler chain on the shipped GRACE day (spectra before and after the 128-tap low-pass, peak-to-peak, period): {NOT_AVAILABLE}. The simulations below run without Doppler, so the lock transient, the pulling and the beat note are not reproduced."
+            ));
+            summary.insert("doppler".into(), Value::Null);
+        }
+    }
+    s
+}
+
+fn claims_table(claims: &[Claim]) -> Table {
+    Table {
+        header: vec![
+            "quantity".into(),
+            "claim in the paper".into(),
+            "our value".into(),
+            "agreement".into(),
+            "note".into(),
+        ],
+        rows: claims
+            .iter()
+            .map(|c| {
+                vec![
+                    c.quantity.clone(),
+                    c.paper.clone(),
+                    c.ours.clone(),
+                    c.verdict.label().into(),
+                    c.note.clone(),
+                ]
+            })
+            .collect(),
+    }
+}
+
+fn to_value<T: serde::Serialize>(x: &T) -> Result<Value> {
+    serde_json::to_value(x).map_err(|e| Error::failed(format!("summary: {e}")))
+}
+
+/// Runs the whole reproduction and writes the report into `opts.out`. `progress` gets one
+/// line per finished step.
+pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Outcome> {
+    let t0 = Instant::now();
+    let design = Design::load(&opts.design)?;
+    let plan = sims::RunPlan::new(opts.quick);
+    let dop = shipped_doppler()?;
+
+    // The analysis and the simulations are independent: run them side by side.
+    let table2 = Design::load("table2")?;
+    let (fr, sr) = rayon::join(
+        || {
+            let r = freq::analyze(&design);
+            progress("finished the frequency-domain analysis");
+            r
+        },
+        || sims::run_all(&design, &table2, plan, dop.clone(), progress),
+    );
+    let fr = fr?;
+    let sr = sr?;
+
+    let mut summary = serde_json::Map::new();
+    summary.insert("armlock_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    summary.insert("design".into(), json!(design.name));
+    summary.insert("quick".into(), json!(opts.quick));
+    summary.insert("with_doppler".into(), json!(dop.is_some()));
+    summary.insert(
+        "run_plan".into(),
+        json!({
+        "hifi_fast_s": plan.hifi_fast_s, "hifi_slow_s": plan.hifi_slow_s, "econ_s": plan.econ_s,
+        "table2_s": plan.table2_s, "lock_times": plan.lock_times, "lock_run_s": plan.lock_run_s,
+        "seed": plan.seed, "saved_rate_hz": plan.saved_rate_hz}),
+    );
+    summary.insert("frequency_domain".into(), freq::summary(&fr)?);
+
+    let mut claims = freq::claims(&fr);
+    let mut sections = Vec::new();
+
+    // 1. Frequency domain.
+    let mut s1 = Section::new("Frequency-domain analysis (paper Figs. 1 and 2)");
+    s1.text(format!(
+        "Design {} ({}) and the literal table2, on the exact delay tau = {} s (no Pade approximation). Nyquist: {}; table2: {}.",
+        design.name,
+        design.origin,
+        design.link.tau_s,
+        stable_words(fr.analysis.delayed.stable()),
+        stable_words(fr.table2_analysis.delayed.stable()),
+    ));
+    s1.figure(freq::bode_figure(&fr)?);
+    s1.figure(freq::nyquist_figure(&fr)?);
+    sections.push(s1);
+
+    // 2. Doppler.
+    sections.push(doppler_section(dop.as_ref(), &mut summary));
+    match &dop {
+        Some(d) => {
+            let p = sims::pulling_estimate(&fr, d);
+            summary.insert("doppler_pulling_estimate_hz".into(), json!(p));
+            claims.push(Claim {
+                quantity: "Doppler pulling estimate (eq. 3)".into(),
+                paper: "about 74 MHz".into(),
+                ours: format!("{} MHz", fmt_num(p * 1e-6)),
+                verdict: Verdict::judge(74e6, p, 0.25),
+                note: "round-trip Doppler through G/(1+L), RMS by Parseval (no spectral settings); the paper's PSD estimate depends on its resolution".into(),
+            });
+        }
+        None => claims.push(freq::pulling_unavailable()),
+    }
+
+    // 3-4. Simulations and spectra.
+    let sp = sims::spectra(&sr)?;
+    let nums = sims::numbers(&sr, &sp, &fr);
+    claims.extend(sims::claims(&sr, &nums));
+    let mut s3 = Section::new("Simulations (paper Figs. 4 and 5)");
+    s3.text(format!(
+        "Runs (seed {} for all): {}. All simulations took {} s of wall-clock time.",
+        plan.seed,
+        [&sr.hifi_fast, &sr.hifi_slow, &sr.econ, &sr.table2]
+            .iter()
+            .map(|r| format!(
+                "{} ({} model, {} s at {} Hz saved at {} Hz, {} in {} s)",
+                r.name,
+                r.model.name(),
+                fmt_num(r.simulated_s()),
+                fmt_num(r.fs),
+                fmt_num(r.saved_rate_hz),
+                outcome_words(&r.outcome),
+                fmt_num(r.wall_s)
+            ))
+            .collect::<Vec<_>>()
+            .join("; "),
+        fmt_num(sr.wall_s)
+    ));
+    s3.figure(sims::pulling_figure(&sr)?);
+    s3.figure(sims::asd_figure(&sp, &fr, None)?);
+    sections.push(s3);
+    let mut s4 = Section::new("The literal Table II in the time domain");
+    s4.figure(sims::table2_figure(&sr, &fr, &nums.table2)?);
+    sections.push(s4);
+    let mut s5 = Section::new("Lock transient against the time of lock");
+    if sr.lock_ensemble.is_empty() {
+        s5.text(format!(
+            "The lock-time ensemble: {NOT_AVAILABLE} (needs the shipped Doppler day)."
+        ));
+    } else {
+        s5.figure(sims::lock_figure(&sr)?);
+    }
+    sections.push(s5);
+
+    summary.insert("simulations".into(), to_value(&nums)?);
+    summary.insert(
+        "spectra".into(),
+        json!({"settings": sp.settings, "stitch_hz": sp.stitch_hz}),
+    );
+    summary.insert("claims".into(), to_value(&claims)?);
+
+    let mut sc = Section::new("Claims of the paper against our values");
+    sc.text("Every value in the third column is computed in this run (the analysis on the exact delay or the simulations above); the paper's statements are quoted as the paper's. 'see note' marks qualitative or unavailable comparisons.");
+    sc.table(claims_table(&claims));
+    sections.insert(0, sc);
+
+    let wall = t0.elapsed().as_secs_f64();
+    summary.insert("wall_s".into(), json!(wall));
+    let page = Page {
+        title: "Arm-locking with the GRACE Follow-On LRI: reproduction of Thorpe & McKenzie (2015)"
+            .into(),
+        subtitle: if opts.quick {
+            "QUICK RUN: shortened simulations (--quick); numbers from the runs are less precise than the full reproduction".into()
+        } else {
+            String::new()
+        },
+        sections,
+    };
+    let summary = Value::Object(summary);
+    let files = write_report(&opts.out, &page, &summary, &sr)?;
+    Ok(Outcome {
+        page,
+        summary,
+        files,
+        wall_s: wall,
+    })
+}
+
+fn stable_words(s: Option<bool>) -> &'static str {
+    match s {
+        Some(true) => "stable",
+        Some(false) => "UNSTABLE",
+        None => "refused",
+    }
+}
+
+fn outcome_words(o: &crate::sim::sink::Outcome) -> String {
+    match *o {
+        crate::sim::sink::Outcome::Completed => "completed".into(),
+        crate::sim::sink::Outcome::Interrupted { at_s } => {
+            format!("interrupted at {} s", fmt_num(at_s))
+        }
+        crate::sim::sink::Outcome::Diverged { at_s, value_hz } => {
+            format!("diverged at {} s ({} Hz)", fmt_num(at_s), fmt_num(value_hz))
+        }
+    }
+}
+
+/// Writes the page, the figures, the summary and the runs.
+fn write_report(
+    dir: &Path,
+    page: &Page,
+    summary: &Value,
+    sr: &sims::SimResults,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut files = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).map_err(|e| Error::io(&p, e))?;
+        files.push(p);
+        Ok(())
+    };
+    put("index.html", page.to_html().as_bytes())?;
+    put("report.md", page.to_markdown().as_bytes())?;
+    put(
+        "summary.json",
+        serde_json::to_string_pretty(summary)
+            .map_err(|e| Error::failed(e.to_string()))?
+            .as_bytes(),
+    )?;
+    for f in page.figures() {
+        put(&format!("{}.svg", f.stem), f.svg.as_bytes())?;
+        if !f.png.is_empty() {
+            put(&format!("{}.png", f.stem), &f.png)?;
+        }
+    }
+    for r in [&sr.hifi_fast, &sr.hifi_slow, &sr.econ, &sr.table2] {
+        r.write(dir)?;
+    }
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_formatted_to_four_digits() {
+        assert_eq!(fmt_num(29.5412), "29.54");
+        assert_eq!(fmt_num(0.029541), "0.02954");
+        assert_eq!(fmt_num(2572.3), "2572");
+        assert_eq!(fmt_num(-50.0), "-50");
+        assert_eq!(fmt_num(5e9), "5.000e9");
+        assert_eq!(fmt_num(f64::NAN), "n/a");
+    }
+}

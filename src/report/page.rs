@@ -59,6 +59,8 @@ pub struct Figure {
     pub caption: String,
     /// The SVG document.
     pub svg: String,
+    /// The same figure as PNG (empty if not rendered).
+    pub png: Vec<u8>,
 }
 
 /// A table with a header row.
@@ -176,7 +178,11 @@ impl Page {
             html_escape(&self.title)
         );
         if !self.subtitle.is_empty() {
-            let _ = writeln!(h, "<p class=\"subtitle\">{}</p>", html_escape(&self.subtitle));
+            let _ = writeln!(
+                h,
+                "<p class=\"subtitle\">{}</p>",
+                html_escape(&self.subtitle)
+            );
         }
         h.push_str("<nav><ol>\n");
         for (i, s) in self.sections.iter().enumerate() {
@@ -255,7 +261,11 @@ impl Page {
                         let _ = writeln!(
                             m,
                             "| {} |",
-                            t.header.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | ")
+                            t.header
+                                .iter()
+                                .map(|c| cell(c))
+                                .collect::<Vec<_>>()
+                                .join(" | ")
                         );
                         let _ = writeln!(m, "|{}", "---|".repeat(t.header.len()));
                         for r in &t.rows {
@@ -303,6 +313,7 @@ mod tests {
             stem: "f".into(),
             caption: "cap".into(),
             svg: "<?xml version=\"1.0\"?>\n<svg width=\"1\"></svg>".into(),
+            png: Vec::new(),
         });
         let p = Page {
             title: "T".into(),

@@ -1,0 +1,1245 @@
+//! Parts 3 and 4 of the reproduction: the paper's simulations, the `table2` instability run,
+//! the lock-time ensemble, their spectra, figures and claims.
+//!
+//! Each function takes the results it needs, so a part whose inputs are missing (no Doppler
+//! data in this build) is skipped with a visible note and the rest still works.
+
+use super::freq::FreqResults;
+use super::page::{Claim, Figure, Verdict};
+use super::{fmt_num, unavailable_claim};
+use crate::design::Design;
+use crate::link::DopplerSeries;
+use crate::plot::{self, Color, Legend, Panel, Series, Style};
+use crate::response::pulling::pulling_from_series;
+use crate::sim::config::{actuator, repeater_controller};
+use crate::sim::sink::{ch, Control, Frame, FrameSink, Outcome};
+use crate::sim::{DopplerInput, Model, NoiseSpec, SimConfig, Simulation, Sources};
+use crate::spectral::{welch, Detrend, Spectrum, WelchConfig};
+use crate::{Error, Result};
+use serde_json::{json, Value};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Run lengths: the paper's, or shortened for `--quick`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunPlan {
+    /// High-fidelity run saved at the full rate (s); paper: 10 s.
+    pub hifi_fast_s: f64,
+    /// High-fidelity run saved at 10 Hz (s); paper: 500 s.
+    pub hifi_slow_s: f64,
+    /// Economized run saved at 10 Hz (s); paper: 10 ks.
+    pub econ_s: f64,
+    /// The `table2` economized run's maximum length (s; it stops at the guard rail).
+    pub table2_s: f64,
+    /// Number of lock times across one orbit in the ensemble.
+    pub lock_times: usize,
+    /// Length of each ensemble run (s).
+    pub lock_run_s: f64,
+    /// The seed of every run (the paper uses the same seed for all).
+    pub seed: u64,
+    /// Rate of the slow saved series (Hz).
+    pub saved_rate_hz: f64,
+}
+
+impl RunPlan {
+    /// The paper's runs (`quick = false`) or a shortened set.
+    pub fn new(quick: bool) -> Self {
+        if quick {
+            RunPlan {
+                hifi_fast_s: 1.0,
+                hifi_slow_s: 50.0,
+                econ_s: 2000.0,
+                table2_s: 4000.0,
+                lock_times: 4,
+                lock_run_s: 100.0,
+                seed: 1,
+                saved_rate_hz: 10.0,
+            }
+        } else {
+            RunPlan {
+                hifi_fast_s: 10.0,
+                hifi_slow_s: 500.0,
+                econ_s: 10_000.0,
+                table2_s: 20_000.0,
+                lock_times: 12,
+                lock_run_s: 200.0,
+                seed: 1,
+                saved_rate_hz: 10.0,
+            }
+        }
+    }
+}
+
+/// Records chosen channels of every frame, block-averaged over `factor` samples (a boxcar
+/// anti-alias filter before downsampling; `factor = 1` keeps every sample).
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    factor: usize,
+    chans: Vec<usize>,
+    acc: Vec<f64>,
+    count: usize,
+    /// One series per recorded channel.
+    pub data: Vec<Vec<f64>>,
+}
+
+impl Recorder {
+    /// Records `chans` (indices of [`crate::sim::sink::CHANNELS`]) every `factor` samples.
+    pub fn new(chans: &[usize], factor: usize, capacity: usize) -> Self {
+        Recorder {
+            factor: factor.max(1),
+            chans: chans.to_vec(),
+            acc: vec![0.0; chans.len()],
+            count: 0,
+            data: chans.iter().map(|_| Vec::with_capacity(capacity)).collect(),
+        }
+    }
+}
+
+impl FrameSink for Recorder {
+    #[inline]
+    fn push(&mut self, frame: &Frame) -> Result<()> {
+        for (a, &c) in self.acc.iter_mut().zip(&self.chans) {
+            *a += frame[c];
+        }
+        self.count += 1;
+        if self.count == self.factor {
+            let k = 1.0 / self.factor as f64;
+            for (d, a) in self.data.iter_mut().zip(self.acc.iter_mut()) {
+                d.push(*a * k);
+                *a = 0.0;
+            }
+            self.count = 0;
+        }
+        Ok(())
+    }
+}
+
+/// One finished run: saved series and how it went.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Short name (`hifi-10s`, ...), also its folder under `runs/`.
+    pub name: String,
+    /// Model.
+    pub model: Model,
+    /// Design name.
+    pub design: String,
+    /// Simulation rate (Hz).
+    pub fs: f64,
+    /// Rate of the saved series (Hz).
+    pub saved_rate_hz: f64,
+    /// Requested duration (s).
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Wall-clock time of the run (s).
+    pub wall_s: f64,
+    /// Lock time (s).
+    pub lock_time_s: f64,
+    /// Where the Doppler came from.
+    pub doppler: String,
+    /// Saved channel names.
+    pub channels: Vec<&'static str>,
+    /// Saved series, one per channel.
+    pub data: Vec<Vec<f64>>,
+}
+
+impl RunResult {
+    /// A saved channel by name.
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        self.channels
+            .iter()
+            .position(|c| *c == name)
+            .map(|i| self.data[i].as_slice())
+    }
+
+    /// Time of saved sample `i` (s): the centre of its averaging block.
+    pub fn time(&self, i: usize) -> f64 {
+        let k = (self.fs / self.saved_rate_hz).round().max(1.0);
+        (i as f64 * k + 0.5 * (k - 1.0)) / self.fs
+    }
+
+    /// Simulated time actually run (s).
+    pub fn simulated_s(&self) -> f64 {
+        match self.outcome {
+            Outcome::Completed => self.duration_s,
+            Outcome::Interrupted { at_s } | Outcome::Diverged { at_s, .. } => at_s,
+        }
+    }
+
+    /// Writes `DIR/runs/NAME/data.csv` and `manifest.json`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let d = dir.join("runs").join(&self.name);
+        std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
+        let p = d.join("data.csv");
+        let mut w = csv::Writer::from_path(&p)
+            .map_err(|e| Error::failed(format!("{}: {e}", p.display())))?;
+        let mut head = vec!["t_s".to_string()];
+        head.extend(self.channels.iter().map(|c| format!("{c}_hz")));
+        w.write_record(&head)
+            .map_err(|e| Error::failed(format!("{}: {e}", p.display())))?;
+        let n = self.data.first().map_or(0, |v| v.len());
+        let mut rec = Vec::with_capacity(head.len());
+        for i in 0..n {
+            rec.clear();
+            rec.push(format!("{:.6}", self.time(i)));
+            for c in &self.data {
+                rec.push(format!("{:e}", c[i]));
+            }
+            w.write_record(&rec)
+                .map_err(|e| Error::failed(format!("{}: {e}", p.display())))?;
+        }
+        w.flush().map_err(|e| Error::io(&p, e))?;
+        let m = json!({
+            "name": self.name,
+            "model": self.model.name(),
+            "design": self.design,
+            "fs_hz": self.fs,
+            "saved_rate_hz": self.saved_rate_hz,
+            "saved_as": "block averages over 1/saved_rate (boxcar), time = block centre",
+            "duration_s": self.duration_s,
+            "simulated_s": self.simulated_s(),
+            "seed": self.seed,
+            "lock_time_s": self.lock_time_s,
+            "doppler": self.doppler,
+            "outcome": outcome_json(&self.outcome),
+            "wall_s": self.wall_s,
+            "channels": self.channels,
+            "units": "Hz",
+            "armlock_version": env!("CARGO_PKG_VERSION"),
+        });
+        let mp = d.join("manifest.json");
+        std::fs::write(&mp, serde_json::to_string_pretty(&m).unwrap_or_default())
+            .map_err(|e| Error::io(&mp, e))
+    }
+}
+
+fn outcome_json(o: &Outcome) -> Value {
+    match *o {
+        Outcome::Completed => json!({"completed": true}),
+        Outcome::Interrupted { at_s } => json!({"interrupted_at_s": at_s}),
+        Outcome::Diverged { at_s, value_hz } => {
+            json!({"diverged_at_s": at_s, "value_hz": value_hz})
+        }
+    }
+}
+
+/// A simulation configuration for `d` (its controller, rates, noise, lock time, guard).
+pub fn sim_config(d: &Design, model: Model, duration_s: f64, seed: u64) -> SimConfig {
+    let controller = match model {
+        Model::Hifi => d.controller_lti(),
+        Model::Econ => d
+            .economized_controller_lti()
+            .unwrap_or_else(|| d.controller_lti()),
+    };
+    let mut c = SimConfig::new(model, controller);
+    c.design_name = d.name.clone();
+    c.fs = match model {
+        Model::Hifi => d.sim.hifi_rate_hz,
+        Model::Econ => d.sim.econ_rate_hz,
+    };
+    c.duration_s = duration_s;
+    c.seed = seed;
+    c.lock_time_s = d.sim.lock_time_s;
+    c.guard_hz = d.sim.guard_hz;
+    c.laser_noise = NoiseSpec {
+        asd_at_1hz: d.noise.laser.asd_at_1hz,
+        exponent: d.noise.laser.exponent as f64,
+    };
+    c.shot_noise = NoiseSpec {
+        asd_at_1hz: d.noise.shot.asd_at_1hz,
+        exponent: d.noise.shot.exponent as f64,
+    };
+    c.sources = Sources {
+        master_laser: d.noise.laser.enabled,
+        repeater_laser: d.noise.laser.enabled,
+        master_shot: d.noise.shot.enabled,
+        repeater_shot: d.noise.shot.enabled,
+    };
+    c.repeater_controller = repeater_controller(d.repeater.ugf_hz);
+    c.actuator = actuator(d.actuator.pole_hz);
+    c.arm = d.econ_arm_lti();
+    c.tau_s = d.link.tau_s;
+    c
+}
+
+/// Runs `cfg` and records `chans` at `saved_rate_hz` (`None`: every sample).
+pub fn run_recorded(
+    name: &str,
+    cfg: &SimConfig,
+    chans: &[usize],
+    saved_rate_hz: Option<f64>,
+) -> Result<RunResult> {
+    let t0 = Instant::now();
+    let sim = Simulation::new(cfg)?;
+    let factor = saved_rate_hz.map_or(1, |r| (cfg.fs / r).round().max(1.0) as usize);
+    let cap = (cfg.samples() as usize) / factor + 1;
+    let mut rec = Recorder::new(chans, factor, cap);
+    let outcome = sim.run(cfg.seed, &mut rec, Control::default())?;
+    Ok(RunResult {
+        name: name.to_string(),
+        model: cfg.model,
+        design: cfg.design_name.clone(),
+        fs: cfg.fs,
+        saved_rate_hz: cfg.fs / factor as f64,
+        duration_s: cfg.duration_s,
+        seed: cfg.seed,
+        outcome,
+        wall_s: t0.elapsed().as_secs_f64(),
+        lock_time_s: cfg.lock_time_s,
+        doppler: match &cfg.doppler {
+            DopplerInput::Series { series, start_s } => {
+                format!("{} from {} s", series.source, start_s)
+            }
+            DopplerInput::Analytic { amplitude_hz, .. } if *amplitude_hz == 0.0 => {
+                "none (zero)".into()
+            }
+            DopplerInput::Analytic { .. } => "analytic sine".into(),
+        },
+        channels: chans
+            .iter()
+            .map(|&c| crate::sim::sink::CHANNELS[c])
+            .collect(),
+        data: rec.data,
+    })
+}
+
+/// Every simulation of the reproduction.
+#[derive(Debug, Clone)]
+pub struct SimResults {
+    /// The plan used.
+    pub plan: RunPlan,
+    /// High-fidelity, saved at the full rate.
+    pub hifi_fast: RunResult,
+    /// High-fidelity, saved at 10 Hz.
+    pub hifi_slow: RunResult,
+    /// Economized, saved at 10 Hz.
+    pub econ: RunResult,
+    /// Economized run of `table2` (stops at the guard rail).
+    pub table2: RunResult,
+    /// The lock-time ensemble: (Doppler start time within the data (s), lock transient (Hz)),
+    /// empty without Doppler data.
+    pub lock_ensemble: Vec<(f64, f64)>,
+    /// Whether the runs had the shipped Doppler.
+    pub with_doppler: bool,
+    /// Wall-clock time of all simulations (s).
+    pub wall_s: f64,
+}
+
+const SAVED: [usize; 4] = [ch::MASTER, ch::MASTER_FREE, ch::BEAT_MASTER, ch::DOPPLER];
+
+fn with_doppler(mut c: SimConfig, dop: Option<&Arc<DopplerSeries>>, start_s: f64) -> SimConfig {
+    if let Some(s) = dop {
+        c.doppler = DopplerInput::Series {
+            series: Arc::clone(s),
+            start_s,
+        };
+    }
+    c
+}
+
+/// The lock transient of a run: the largest excursion of the master laser from its
+/// free-running noise after the lock.
+pub fn lock_transient(r: &RunResult) -> f64 {
+    let (Some(m), Some(f)) = (r.channel("master"), r.channel("master_free")) else {
+        return f64::NAN;
+    };
+    m.iter()
+        .zip(f)
+        .enumerate()
+        .filter(|(i, _)| r.time(*i) >= r.lock_time_s)
+        .map(|(_, (a, b))| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Runs every simulation (in parallel with rayon). `doppler`: the shipped day's one-way
+/// Doppler after the paper's chain, or `None` (runs without Doppler; Doppler-dependent
+/// results are then not available).
+pub fn run_all(
+    design: &Design,
+    table2: &Design,
+    plan: RunPlan,
+    doppler: Option<DopplerSeries>,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<SimResults> {
+    let t0 = Instant::now();
+    let dop = doppler.map(Arc::new);
+    let d = dop.as_ref();
+    let hf = with_doppler(
+        sim_config(design, Model::Hifi, plan.hifi_fast_s, plan.seed),
+        d,
+        0.0,
+    );
+    let hs = with_doppler(
+        sim_config(design, Model::Hifi, plan.hifi_slow_s, plan.seed),
+        d,
+        0.0,
+    );
+    let ec = with_doppler(
+        sim_config(design, Model::Econ, plan.econ_s, plan.seed),
+        d,
+        0.0,
+    );
+    let t2 = with_doppler(
+        sim_config(table2, Model::Econ, plan.table2_s, plan.seed),
+        d,
+        0.0,
+    );
+    let name = |base: &str, s: f64| format!("{base}-{}", fmt_duration(s));
+    let job = |n: String, c: &SimConfig, rate: Option<f64>| {
+        let r = run_recorded(&n, c, &SAVED, rate);
+        progress(&format!("finished {n}"));
+        r
+    };
+    let rate = Some(plan.saved_rate_hz);
+    let ((a, b), (c, (e, ens))) = rayon::join(
+        || {
+            rayon::join(
+                || job(name("hifi", plan.hifi_fast_s), &hf, None),
+                || job(name("hifi", plan.hifi_slow_s), &hs, rate),
+            )
+        },
+        || {
+            rayon::join(
+                || job(name("econ", plan.econ_s), &ec, rate),
+                || {
+                    rayon::join(
+                        || job("table2-econ".into(), &t2, rate),
+                        || lock_ensemble(design, d, &plan),
+                    )
+                },
+            )
+        },
+    );
+    let ens = ens?;
+    if !ens.is_empty() {
+        progress("finished the lock-time ensemble");
+    }
+    Ok(SimResults {
+        plan,
+        hifi_fast: a?,
+        hifi_slow: b?,
+        econ: c?,
+        table2: e?,
+        lock_ensemble: ens,
+        with_doppler: dop.is_some(),
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+fn fmt_duration(s: f64) -> String {
+    if s >= 1000.0 && (s / 1000.0).fract() == 0.0 {
+        format!("{}ks", s / 1000.0)
+    } else {
+        format!("{s}s")
+    }
+}
+
+/// The orbital period assumed for spreading lock times (s) when the Doppler's own period
+/// cannot be measured: the GRACE orbit's.
+fn orbit_period(d: &DopplerSeries) -> f64 {
+    measured_period(&d.one_way_hz, d.dt).unwrap_or(5400.0)
+}
+
+/// Short economized runs locking at different times across one orbit.
+fn lock_ensemble(
+    design: &Design,
+    dop: Option<&Arc<DopplerSeries>>,
+    plan: &RunPlan,
+) -> Result<Vec<(f64, f64)>> {
+    use rayon::prelude::*;
+    let Some(series) = dop else {
+        return Ok(Vec::new());
+    };
+    let period = orbit_period(series).min(series.duration() - plan.lock_run_s - 1.0);
+    let n = plan.lock_times.max(1);
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let start = period * i as f64 / n as f64;
+            let c = with_doppler(
+                sim_config(design, Model::Econ, plan.lock_run_s, plan.seed),
+                Some(series),
+                start,
+            );
+            let r = run_recorded("lock", &c, &[ch::MASTER, ch::MASTER_FREE], Some(100.0))?;
+            Ok((start, lock_transient(&r)))
+        })
+        .collect()
+}
+
+/// The mean period (s) between upward crossings of the mean by a series (after a moving
+/// average over a few hundred samples to ignore noise), `None` with fewer than two.
+pub fn measured_period(x: &[f64], dt: f64) -> Option<f64> {
+    if x.len() < 4 {
+        return None;
+    }
+    let w = (x.len() / 50).max(1);
+    let mut sm = Vec::with_capacity(x.len() / w + 1);
+    for c in x.chunks(w) {
+        sm.push(c.iter().sum::<f64>() / c.len() as f64);
+    }
+    let mean = sm.iter().sum::<f64>() / sm.len() as f64;
+    let ups: Vec<f64> = sm
+        .windows(2)
+        .enumerate()
+        .filter(|(_, p)| p[0] < mean && p[1] >= mean)
+        .map(|(i, p)| {
+            let frac = (mean - p[0]) / (p[1] - p[0]);
+            (i as f64 + frac + 0.5) * w as f64 * dt
+        })
+        .collect();
+    (ups.len() >= 2).then(|| (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64)
+}
+
+/// A Welch ASD of `x` with segments of `nperseg` (linear detrend per segment).
+fn asd(x: &[f64], fs: f64, nperseg: usize) -> Result<Spectrum> {
+    let cfg = WelchConfig {
+        nperseg: Some(nperseg.min(x.len()).max(16)),
+        detrend: Detrend::Linear,
+        ..WelchConfig::default()
+    };
+    welch(x, fs, &cfg)
+}
+
+/// The largest power of two not above `n`.
+fn pow2_below(n: usize) -> usize {
+    let mut p = 16usize;
+    while p * 2 <= n {
+        p *= 2;
+    }
+    p
+}
+
+/// Measured spectra: the hifi runs stitched (slow run below `stitch_hz`, fast run above),
+/// the economized run.
+#[derive(Debug, Clone)]
+pub struct Spectra {
+    /// Stitch frequency (Hz).
+    pub stitch_hz: f64,
+    /// Frequencies of the stitched hifi spectra (Hz).
+    pub f: Vec<f64>,
+    /// Locked master laser ASD (Hz/sqrt(Hz)).
+    pub locked: Vec<f64>,
+    /// Free-running (same seed) ASD.
+    pub free: Vec<f64>,
+    /// Effective number of averages per point.
+    pub eff_averages: Vec<f64>,
+    /// Economized run: frequencies, locked ASD.
+    pub econ_f: Vec<f64>,
+    /// Economized locked ASD.
+    pub econ_locked: Vec<f64>,
+    /// Settings in words.
+    pub settings: String,
+}
+
+/// The part of a saved series after `skip_s`.
+fn after(r: &RunResult, ch: &str, skip_s: f64) -> Vec<f64> {
+    let x = r.channel(ch).unwrap_or(&[]);
+    let i0 = (0..x.len())
+        .find(|&i| r.time(i) >= skip_s)
+        .unwrap_or(x.len());
+    x[i0..].to_vec()
+}
+
+/// Computes the measured spectra (part 4).
+pub fn spectra(s: &SimResults) -> Result<Spectra> {
+    // Skip the lock transient: a tenth of each run.
+    let slow = &s.hifi_slow;
+    let skip = 0.1 * slow.simulated_s();
+    let ls = after(slow, "master", skip);
+    let fs_ = after(slow, "master_free", skip);
+    let seg_slow = pow2_below(ls.len() / 4);
+    let a_l = asd(&ls, slow.saved_rate_hz, seg_slow)?;
+    let a_f = asd(&fs_, slow.saved_rate_hz, seg_slow)?;
+    let fast = &s.hifi_fast;
+    let skip_f = 0.1 * fast.simulated_s();
+    let lf = after(fast, "master", skip_f);
+    let ff = after(fast, "master_free", skip_f);
+    let seg_fast = pow2_below(lf.len() / 4);
+    let b_l = asd(&lf, fast.saved_rate_hz, seg_fast)?;
+    let b_f = asd(&ff, fast.saved_rate_hz, seg_fast)?;
+    // Stitch where the fast run has at least 4 bins of resolution, at or above 1 Hz, and below
+    // the slow run's Nyquist/2 (where its boxcar decimation starts to roll off).
+    let res_fast = fast.saved_rate_hz / seg_fast as f64;
+    let stitch = (4.0 * res_fast)
+        .max(1.0)
+        .min(0.5 * 0.5 * slow.saved_rate_hz)
+        .max(res_fast);
+    let mut f = Vec::new();
+    let mut locked = Vec::new();
+    let mut free = Vec::new();
+    let mut eff = Vec::new();
+    for i in 1..a_l.f.len() {
+        if a_l.f[i] < stitch {
+            f.push(a_l.f[i]);
+            locked.push(a_l.psd[i].sqrt());
+            free.push(a_f.psd[i].sqrt());
+            eff.push(a_l.eff_averages[i]);
+        }
+    }
+    for i in 1..b_l.f.len() {
+        if b_l.f[i] >= stitch {
+            f.push(b_l.f[i]);
+            locked.push(b_l.psd[i].sqrt());
+            free.push(b_f.psd[i].sqrt());
+            eff.push(b_l.eff_averages[i]);
+        }
+    }
+    let e = &s.econ;
+    let le = after(e, "master", 0.1 * e.simulated_s());
+    let seg_e = pow2_below(le.len() / 8);
+    let c = asd(&le, e.saved_rate_hz, seg_e)?;
+    Ok(Spectra {
+        stitch_hz: stitch,
+        f,
+        locked,
+        free,
+        eff_averages: eff,
+        econ_f: c.f[1..].to_vec(),
+        econ_locked: c.psd[1..].iter().map(|p| p.sqrt()).collect(),
+        settings: format!(
+            "Welch, Hann, 50 % overlap, linear detrend; first 10 % of each run skipped; {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
+            fmt_num(slow.simulated_s()),
+            fmt_num(slow.saved_rate_hz),
+            seg_slow,
+            fmt_num(stitch),
+            fmt_num(fast.simulated_s()),
+            fmt_num(fast.saved_rate_hz),
+            seg_fast,
+            seg_e,
+            fmt_num(e.saved_rate_hz)
+        ),
+    })
+}
+
+/// Suppression near a frequency: the mean of `ln(ASD_free / ASD_locked)` over the bins in
+/// `[f0/1.25, f0*1.25]`, and its standard error.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct BandRatio {
+    /// Centre frequency (Hz).
+    pub f0: f64,
+    /// `exp(mean ln(free/locked))` (a factor).
+    pub measured: f64,
+    /// The prediction from the noise budget, `ASD_free / total` averaged the same way.
+    pub predicted: f64,
+    /// Standard error of `ln measured` (treating free and locked estimates as independent
+    /// chi-square variables with `k_eff` averages each and adjacent Hann bins as half
+    /// independent: conservative).
+    pub ln_std: f64,
+    /// Bins used.
+    pub bins: usize,
+}
+
+/// The measured and predicted suppression in a band around `f0`.
+pub fn band_ratio(sp: &Spectra, fr: &FreqResults, f0: f64) -> BandRatio {
+    let idx: Vec<usize> = (0..sp.f.len())
+        .filter(|&i| sp.f[i] >= f0 / 1.25 && sp.f[i] <= f0 * 1.25)
+        .collect();
+    let fsel: Vec<f64> = idx.iter().map(|&i| sp.f[i]).collect();
+    let b = fr.budget(&fsel, None);
+    let n = idx.len().max(1) as f64;
+    let meas = idx
+        .iter()
+        .map(|&i| (sp.free[i] / sp.locked[i]).ln())
+        .sum::<f64>()
+        / n;
+    let pred = (0..fsel.len())
+        .map(|j| (b.free_running[j] / b.total[j]).ln())
+        .sum::<f64>()
+        / n;
+    let k = idx.iter().map(|&i| sp.eff_averages[i]).sum::<f64>() / n;
+    // var ln PSD ~ 1/k per estimate; ln ASD ratio = (ln P_f - ln P_l)/2.
+    let ln_std = 0.5 * (2.0 / (k * (n / 2.0).max(1.0))).sqrt();
+    BandRatio {
+        f0,
+        measured: meas.exp(),
+        predicted: pred.exp(),
+        ln_std,
+        bins: idx.len(),
+    }
+}
+
+/// Figure 5: measured ASDs with the noise budget.
+pub fn asd_figure(
+    sp: &Spectra,
+    fr: &FreqResults,
+    dop_asd: Option<(Vec<f64>, Vec<f64>)>,
+) -> Result<Figure> {
+    let fmin = sp.f.first().copied().unwrap_or(1e-3);
+    let fmax = sp.f.last().copied().unwrap_or(5e4);
+    let fb = crate::response::grid::logspace(fmin, fmax, 60);
+    let has_dop = dop_asd.is_some();
+    let b = fr.budget(&fb, dop_asd);
+    let shot: Vec<f64> = b
+        .master_shot
+        .iter()
+        .zip(&b.repeater_shot)
+        .map(|(a, c)| a.hypot(*c))
+        .collect();
+    let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/√Hz]")
+        .series(Series::line("free-running (sim)", &sp.f, &sp.free).color(Color::GREY))
+        .series(Series::line("locked, high-fidelity (sim)", &sp.f, &sp.locked).color(Color::BLUE))
+        .series(
+            Series::line("locked, economized (sim)", &sp.econ_f, &sp.econ_locked)
+                .color(Color::SKY_BLUE),
+        )
+        .series(
+            Series::line("gain limit |1/(1+L)| ASD_free", &fb, &b.master_laser)
+                .color(Color::BLACK)
+                .dashed(),
+        )
+        .series(
+            Series::line("repeater residual", &fb, &b.repeater_residual)
+                .color(Color::VERMILLION)
+                .dashed(),
+        )
+        .series(
+            Series::line("shot noise (both)", &fb, &shot)
+                .color(Color::PURPLE)
+                .dotted(),
+        )
+        .series(
+            Series::line("budget total", &fb, &b.total)
+                .color(Color::GREEN)
+                .dotted(),
+        );
+    if has_dop {
+        p = p.series(
+            Series::line("Doppler pulling |G/(1+L)| ASD_Dop", &fb, &b.doppler)
+                .color(Color::ORANGE)
+                .dashed(),
+        );
+    }
+    p = p
+        .hline(100.0, Style::new().color(Color::LIGHT_GREY), "100 Hz/√Hz")
+        .legend(Legend::BottomLeft);
+    let fig = plot::Figure::new("Laser frequency noise (paper Fig. 5)")
+        .size(900, 650)
+        .panel(p);
+    super::figure(
+        "asd",
+        format!(
+            "Measured ASDs of the locked and free-running master laser (same seed) against the noise budget. {}.{}",
+            sp.settings,
+            if has_dop { "" } else { " Doppler pulling curve not available in this build (no Doppler data)." }
+        ),
+        &fig,
+    )
+}
+
+/// Figure 4: the economized pulling time series (locked vs free-running), with the
+/// round-trip Doppler below.
+pub fn pulling_figure(s: &SimResults) -> Result<Figure> {
+    let r = &s.econ;
+    let n = r.data[0].len();
+    let t: Vec<f64> = (0..n).map(|i| r.time(i)).collect();
+    let mhz = |x: &[f64]| x.iter().map(|v| v * 1e-6).collect::<Vec<_>>();
+    let m = mhz(r.channel("master").unwrap_or(&[]));
+    let f = mhz(r.channel("master_free").unwrap_or(&[]));
+    let d = mhz(r.channel("doppler").unwrap_or(&[]));
+    let top = Panel::linear("Time [s]", "Master laser [MHz]")
+        .series(Series::line("free-running", &t, &f).color(Color::GREY))
+        .series(Series::line("arm-locked", &t, &m).color(Color::BLUE))
+        .legend(Legend::TopRight);
+    let bottom = Panel::linear("Time [s]", "Round-trip Doppler [MHz]")
+        .series(Series::line("round-trip Doppler 2D(t)", &t, &d).color(Color::ORANGE))
+        .legend(Legend::TopRight);
+    let fig = plot::Figure::new(format!(
+        "Doppler pulling, economized model, {} s (paper Fig. 4)",
+        fmt_num(r.simulated_s())
+    ))
+    .size(900, 650)
+    .heights(&[2.0, 1.0])
+    .panel(top)
+    .panel(bottom);
+    super::figure(
+        "pulling",
+        format!(
+            "Master laser frequency, free-running and arm-locked (same seed), economized model at {} Hz saved at {} Hz; Doppler: {}.",
+            fmt_num(r.fs),
+            fmt_num(r.saved_rate_hz),
+            r.doppler
+        ),
+        &fig,
+    )
+}
+
+/// The `table2` run's growth: measured e-folding time from a log-linear fit of the running
+/// envelope over its last half, and the envelope's anchor.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Growth {
+    /// Measured e-folding time (s).
+    pub efold_measured_s: f64,
+    /// Predicted (largest growing pole of the economized `table2` loop, else the delayed one).
+    pub efold_predicted_s: f64,
+    /// Predicted oscillation frequency (Hz).
+    pub f_predicted_hz: f64,
+    /// When the run stopped (s).
+    pub stopped_s: f64,
+    /// Whether it hit the guard rail.
+    pub diverged: bool,
+}
+
+fn envelope(r: &RunResult, window_s: f64) -> (Vec<f64>, Vec<f64>) {
+    let m = r.channel("master").unwrap_or(&[]);
+    let w = ((window_s * r.saved_rate_hz).round() as usize).max(1);
+    let mut t = Vec::new();
+    let mut e = Vec::new();
+    for (k, c) in m.chunks(w).enumerate() {
+        if c.len() < w {
+            break;
+        }
+        t.push(r.time(k * w + w / 2));
+        e.push(c.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+    }
+    (t, e)
+}
+
+/// The measured and predicted growth of the `table2` run.
+pub fn table2_growth(s: &SimResults, fr: &FreqResults) -> Growth {
+    let t2 = &fr.table2_analysis;
+    let pole = t2
+        .econ
+        .as_ref()
+        .and_then(|e| e.growing_poles.poles.first())
+        .or(t2.delayed.growing_poles.poles.first())
+        .copied();
+    let (pe, pf) = pole.map_or((f64::NAN, f64::NAN), |p| (p.efold_s, p.f_hz));
+    let win = if pf.is_finite() && pf > 0.0 {
+        1.0 / pf
+    } else {
+        600.0
+    };
+    let (t, e) = envelope(&s.table2, win);
+    // Fit ln e = a + t/tau over the last half of the envelope.
+    let h = t.len() / 2;
+    let (ts, ls): (Vec<f64>, Vec<f64>) = t[h..]
+        .iter()
+        .zip(&e[h..])
+        .filter(|(_, v)| **v > 0.0)
+        .map(|(a, v)| (*a, v.ln()))
+        .unzip();
+    let meas = if ts.len() >= 2 {
+        let n = ts.len() as f64;
+        let mt = ts.iter().sum::<f64>() / n;
+        let ml = ls.iter().sum::<f64>() / n;
+        let sxy: f64 = ts.iter().zip(&ls).map(|(a, b)| (a - mt) * (b - ml)).sum();
+        let sxx: f64 = ts.iter().map(|a| (a - mt).powi(2)).sum();
+        sxx / sxy
+    } else {
+        f64::NAN
+    };
+    Growth {
+        efold_measured_s: meas,
+        efold_predicted_s: pe,
+        f_predicted_hz: pf,
+        stopped_s: s.table2.simulated_s(),
+        diverged: matches!(s.table2.outcome, Outcome::Diverged { .. }),
+    }
+}
+
+/// The `table2` instability figure: |master| against the predicted e-folding envelope.
+pub fn table2_figure(s: &SimResults, fr: &FreqResults, g: &Growth) -> Result<Figure> {
+    let r = &s.table2;
+    let m = r.channel("master").unwrap_or(&[]);
+    let t: Vec<f64> = (0..m.len()).map(|i| r.time(i)).collect();
+    let a: Vec<f64> = m.iter().map(|v| v.abs()).collect();
+    let (te, e) = envelope(
+        r,
+        if g.f_predicted_hz > 0.0 {
+            1.0 / g.f_predicted_hz
+        } else {
+            600.0
+        },
+    );
+    // Anchor the predicted envelope on the last full envelope window.
+    let mut p = Panel::semilogx("Time [s]", "|master laser| [Hz]")
+        .x(crate::plot::Axis::linear("Time [s]"))
+        .y(crate::plot::Axis::log("|master laser frequency| [Hz]"))
+        .series(Series::line("|master| (table2, economized)", &t, &a).color(Color::BLUE));
+    if let (Some(&t1), Some(&e1)) = (te.last(), e.last()) {
+        if g.efold_predicted_s.is_finite() {
+            let env: Vec<f64> = t
+                .iter()
+                .map(|&x| e1 * ((x - t1) / g.efold_predicted_s).exp())
+                .collect();
+            p = p.series(
+                Series::line(
+                    format!(
+                        "predicted envelope, e-folding {} s",
+                        fmt_num(g.efold_predicted_s)
+                    ),
+                    &t,
+                    &env,
+                )
+                .color(Color::VERMILLION)
+                .dashed(),
+            );
+        }
+    }
+    p = p
+        .hline(
+            r_guard(fr),
+            Style::new().color(Color::RED).dotted(),
+            "guard rail",
+        )
+        .legend(Legend::BottomRight);
+    let fig = plot::Figure::new("The literal Table II design is unstable")
+        .size(900, 520)
+        .panel(p);
+    super::figure(
+        "table2",
+        format!(
+            "Economized run of table2 (stage 1 pole 70 mHz as printed): the master frequency grows {} until {} at {} s. Measured e-folding (fit over the last half) {} s; predicted from the closed-loop poles {} s at {} mHz.",
+            if g.diverged { "and hits the guard rail" } else { "without reaching the guard rail" },
+            if g.diverged { "the run stops" } else { "the end of the run" },
+            fmt_num(g.stopped_s),
+            fmt_num(g.efold_measured_s),
+            fmt_num(g.efold_predicted_s),
+            fmt_num(g.f_predicted_hz * 1e3)
+        ),
+        &fig,
+    )
+}
+
+fn r_guard(fr: &FreqResults) -> f64 {
+    fr.table2.sim.guard_hz
+}
+
+/// The lock transient against the time of lock.
+pub fn lock_figure(s: &SimResults) -> Result<Figure> {
+    let (t, v): (Vec<f64>, Vec<f64>) = s.lock_ensemble.iter().map(|(a, b)| (*a, b * 1e-6)).unzip();
+    let p = Panel::linear(
+        "Lock time within the Doppler data [s]",
+        "Lock transient [MHz]",
+    )
+    .series(Series::points("economized runs", &t, &v).color(Color::BLUE))
+    .series(Series::line("", &t, &v).color(Color::BLUE))
+    .legend(Legend::TopRight);
+    let fig = plot::Figure::new("Lock transient against the time of lock")
+        .size(900, 450)
+        .panel(p);
+    super::figure(
+        "lock-transient",
+        format!(
+            "{} economized runs of {} s each, locking at different times across one orbit; transient = largest |locked - free-running| after lock.",
+            s.lock_ensemble.len(),
+            fmt_num(s.plan.lock_run_s)
+        ),
+        &fig,
+    )
+}
+
+/// Numbers measured on the runs.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SimNumbers {
+    /// Suppression near 1 Hz (time domain vs prediction).
+    pub suppression_1hz: BandRatio,
+    /// Largest locked ASD between 1 and 100 Hz (Hz/sqrt(Hz)) and where.
+    pub locked_max_1_100: (f64, f64),
+    /// Economized / high-fidelity locked ASD, geometric mean over the common bins in
+    /// 0.1..3 Hz (a factor), and the bins used.
+    pub econ_over_hifi: (f64, usize),
+    /// Wall time / simulated time, high-fidelity (fast run) and economized.
+    pub slowdown_hifi: f64,
+    /// Economized run's wall time / simulated time.
+    pub slowdown_econ: f64,
+    /// Samples per second, high-fidelity.
+    pub hifi_samples_per_s: f64,
+    /// Samples per second, economized.
+    pub econ_samples_per_s: f64,
+    /// Lock transient of the economized run (Hz).
+    pub econ_lock_transient_hz: f64,
+    /// After the transient (the first 20 % skipped): half peak-to-peak of the locked laser (Hz).
+    pub pulling_half_pp_hz: f64,
+    /// Its RMS about the mean (Hz).
+    pub pulling_rms_hz: f64,
+    /// Its period (s), from mean crossings.
+    pub pulling_period_s: Option<f64>,
+    /// Master beat note after the transient: min, max (Hz).
+    pub beat_range_hz: (f64, f64),
+    /// Correlation of the locked laser with the round-trip Doppler after the transient.
+    pub pulling_doppler_correlation: f64,
+    /// The `table2` growth.
+    pub table2: Growth,
+    /// The lock-time ensemble: (start s, transient Hz).
+    pub lock_ensemble: Vec<(f64, f64)>,
+}
+
+/// Computes [`SimNumbers`].
+pub fn numbers(s: &SimResults, sp: &Spectra, fr: &FreqResults) -> SimNumbers {
+    let sup = band_ratio(sp, fr, 1.0);
+    let (mut lmax, mut lf) = (0.0, f64::NAN);
+    for (i, &f) in sp.f.iter().enumerate() {
+        if (1.0..=100.0).contains(&f) && sp.locked[i] > lmax {
+            lmax = sp.locked[i];
+            lf = f;
+        }
+    }
+    // Econ vs hifi on common bins: interpolate the hifi spectrum (log-log) at the econ bins.
+    let mut acc = 0.0;
+    let mut nb = 0usize;
+    for (i, &f) in sp.econ_f.iter().enumerate() {
+        if !(0.1..=3.0).contains(&f) {
+            continue;
+        }
+        let j = sp.f.partition_point(|&g| g < f);
+        if j == 0 || j >= sp.f.len() {
+            continue;
+        }
+        let (f0, f1) = (sp.f[j - 1].ln(), sp.f[j].ln());
+        let w = (f.ln() - f0) / (f1 - f0);
+        let lh = sp.locked[j - 1].ln() * (1.0 - w) + sp.locked[j].ln() * w;
+        acc += sp.econ_locked[i].ln() - lh;
+        nb += 1;
+    }
+    let e = &s.econ;
+    let skip = 0.2 * e.simulated_s();
+    let m = after(e, "master", skip);
+    let d = after(e, "doppler", skip);
+    let b = after(e, "beat_master", skip);
+    let (mn, mx) = min_max(&m);
+    let mean = m.iter().sum::<f64>() / m.len().max(1) as f64;
+    let rms = (m.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m.len().max(1) as f64).sqrt();
+    let corr = correlation(&m, &d);
+    SimNumbers {
+        suppression_1hz: sup,
+        locked_max_1_100: (lmax, lf),
+        econ_over_hifi: ((acc / nb.max(1) as f64).exp(), nb),
+        slowdown_hifi: s.hifi_fast.wall_s / s.hifi_fast.simulated_s(),
+        slowdown_econ: e.wall_s / e.simulated_s(),
+        hifi_samples_per_s: s.hifi_fast.simulated_s() * s.hifi_fast.fs / s.hifi_fast.wall_s,
+        econ_samples_per_s: e.simulated_s() * e.fs / e.wall_s,
+        econ_lock_transient_hz: lock_transient(e),
+        pulling_half_pp_hz: 0.5 * (mx - mn),
+        pulling_rms_hz: rms,
+        pulling_period_s: measured_period(&m, 1.0 / e.saved_rate_hz),
+        beat_range_hz: min_max(&b),
+        pulling_doppler_correlation: corr,
+        table2: table2_growth(s, fr),
+        lock_ensemble: s.lock_ensemble.clone(),
+    }
+}
+
+fn min_max(x: &[f64]) -> (f64, f64) {
+    x.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        })
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let ma = a[..n].iter().sum::<f64>() / n as f64;
+    let mb = b[..n].iter().sum::<f64>() / n as f64;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let (x, y) = (a[i] - ma, b[i] - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// The results' claims (paper section on simulations).
+pub fn claims(s: &SimResults, n: &SimNumbers) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let q = if s.plan.hifi_slow_s < 500.0 {
+        " (quick run)"
+    } else {
+        ""
+    };
+    if s.with_doppler {
+        out.push(Claim {
+            quantity: "lock transient".into(),
+            paper: "about 80 MHz".into(),
+            ours: format!(
+                "{} MHz (locking at the data's first sample)",
+                fmt_num(n.econ_lock_transient_hz * 1e-6)
+            ),
+            verdict: Verdict::judge(80e6, n.econ_lock_transient_hz, 0.25),
+            note: format!(
+                "depends on the Doppler rate at lock: {} MHz across one orbit in the ensemble",
+                ensemble_range(&n.lock_ensemble)
+            ),
+        });
+        out.push(Claim {
+            quantity: "Doppler pulling oscillation".into(),
+            paper: "about 35 MHz".into(),
+            ours: format!(
+                "{} MHz half peak-to-peak, RMS {} MHz",
+                fmt_num(n.pulling_half_pp_hz * 1e-6),
+                fmt_num(n.pulling_rms_hz * 1e-6)
+            ),
+            verdict: Verdict::judge(35e6, n.pulling_half_pp_hz, 0.25),
+            note: format!(
+                "economized run after the first 20 %; correlation with the round-trip Doppler {}",
+                fmt_num(n.pulling_doppler_correlation)
+            ),
+        });
+        out.push(Claim {
+            quantity: "pulling period".into(),
+            paper: "the orbital period, about 5.4 ks".into(),
+            ours: n
+                .pulling_period_s
+                .map_or("fewer than two periods in the run".into(), |p| {
+                    format!("{} s", fmt_num(p))
+                }),
+            verdict: n
+                .pulling_period_s
+                .map_or(Verdict::Qualitative, |p| Verdict::judge(5400.0, p, 0.1)),
+            note: "mean interval between upward mean crossings".into(),
+        });
+        let (lo, hi) = n.beat_range_hz;
+        out.push(Claim {
+            quantity: "master beat note after the transient".into(),
+            paper: "within +-6 MHz (about 4 MHz peak-to-peak)".into(),
+            ours: format!(
+                "{} to {} MHz ({} MHz peak-to-peak)",
+                fmt_num(lo * 1e-6),
+                fmt_num(hi * 1e-6),
+                fmt_num((hi - lo) * 1e-6)
+            ),
+            verdict: if lo >= -6e6 && hi <= 6e6 {
+                Verdict::Agrees
+            } else {
+                Verdict::Differs
+            },
+            note: "economized run after the first 20 %".into(),
+        });
+    } else {
+        for (qn, p) in [
+            ("lock transient", "about 80 MHz"),
+            ("Doppler pulling oscillation", "about 35 MHz"),
+            ("pulling period", "the orbital period, about 5.4 ks"),
+            (
+                "master beat note after the transient",
+                "within +-6 MHz (about 4 MHz peak-to-peak)",
+            ),
+        ] {
+            out.push(unavailable_claim(qn, p));
+        }
+    }
+    let (lmax, lf) = n.locked_max_1_100;
+    out.push(Claim {
+        quantity: "locked noise from 1 to 100 Hz".into(),
+        paper: "below 100 Hz/rtHz".into(),
+        ours: format!("at most {} Hz/rtHz (at {} Hz)", fmt_num(lmax), fmt_num(lf)),
+        verdict: if lmax < 100.0 {
+            Verdict::Agrees
+        } else {
+            Verdict::Differs
+        },
+        note: format!("high-fidelity runs, stitched spectra{q}"),
+    });
+    let sr = n.suppression_1hz;
+    out.push(Claim {
+        quantity: "suppression near 1 Hz".into(),
+        paper: "about two orders of magnitude".into(),
+        ours: format!(
+            "factor {} measured (prediction {}), {} bins",
+            fmt_num(sr.measured),
+            fmt_num(sr.predicted),
+            sr.bins
+        ),
+        verdict: Verdict::judge(100.0, sr.measured, 0.5),
+        note: format!(
+            "ASD free / locked, 0.8-1.25 Hz, same seed; measured/predicted = {} (standard error {} %)",
+            fmt_num(sr.measured / sr.predicted),
+            fmt_num(100.0 * sr.ln_std)
+        ),
+    });
+    let (r, nb) = n.econ_over_hifi;
+    out.push(Claim {
+        quantity: "economized vs high-fidelity model below 10 Hz".into(),
+        paper: "the models agree".into(),
+        ours: format!("locked ASD ratio econ/hifi {} ({} dB) over {} bins in 0.1-3 Hz", fmt_num(r), fmt_num(20.0 * r.log10()), nb),
+        verdict: if (20.0 * r.log10()).abs() < 1.5 { Verdict::Agrees } else { Verdict::Differs },
+        note: "MODEL.md: dropping stage 3 changes the loop by up to about 0.7 dB below 10 Hz (tolerance 1.5 dB for the estimates' scatter); but the economized model has no repeater, so it lacks the repeater residual that dominates the high-fidelity locked noise near 1-3 Hz (noise budget): there it sits on the gain limit, below the high-fidelity model".into(),
+    });
+    out.push(Claim {
+        quantity: "simulation speed".into(),
+        paper: "high-fidelity model about 30x slower than real time (Simulink)".into(),
+        ours: format!(
+            "high-fidelity {}x real time ({} Msample/s), economized {}x real time",
+            fmt_num(1.0 / n.slowdown_hifi),
+            fmt_num(n.hifi_samples_per_s * 1e-6),
+            fmt_num(1.0 / n.slowdown_econ)
+        ),
+        verdict: Verdict::Qualitative,
+        note: "wall-clock time of the runs in this report, one core each".into(),
+    });
+    let g = n.table2;
+    out.push(Claim {
+        quantity: "table2 in the time domain".into(),
+        paper: "(the paper's design, stable implied)".into(),
+        ours: format!(
+            "{} at {} s; measured e-folding {} s vs predicted {} s",
+            if g.diverged {
+                "diverges, stopped by the guard rail"
+            } else {
+                "grows"
+            },
+            fmt_num(g.stopped_s),
+            fmt_num(g.efold_measured_s),
+            fmt_num(g.efold_predicted_s)
+        ),
+        verdict: if g.diverged {
+            Verdict::Differs
+        } else {
+            Verdict::Qualitative
+        },
+        note: "the literal Table II is unstable (MODEL.md section 2)".into(),
+    });
+    out
+}
+
+fn ensemble_range(e: &[(f64, f64)]) -> String {
+    if e.is_empty() {
+        return "n/a".into();
+    }
+    let (a, b) = min_max(&e.iter().map(|x| x.1).collect::<Vec<_>>());
+    format!("{} to {}", fmt_num(a * 1e-6), fmt_num(b * 1e-6))
+}
+
+/// The pulling estimate from a Doppler series (Parseval, no spectral settings): the
+/// round-trip Doppler `2 D` through `G/(1+L)`, RMS.
+pub fn pulling_estimate(fr: &FreqResults, d: &DopplerSeries) -> f64 {
+    let rt: Vec<f64> = d.one_way_hz.iter().map(|x| 2.0 * x).collect();
+    pulling_from_series(&fr.lp, d.dt, &rt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn period_of_a_sine() {
+        let dt = 10.0;
+        let x: Vec<f64> = (0..8640)
+            .map(|i| (2.0 * std::f64::consts::PI * i as f64 * dt / 5400.0).sin() * 1e6)
+            .collect();
+        let p = measured_period(&x, dt).unwrap();
+        assert!((p - 5400.0).abs() < 0.01 * 5400.0, "{p}");
+    }
+
+    #[test]
+    fn recorder_block_averages() {
+        let mut r = Recorder::new(&[0, 1], 4, 8);
+        for i in 0..9 {
+            let mut f = [0.0; crate::sim::sink::NCHAN];
+            f[0] = i as f64;
+            f[1] = 1.0;
+            r.push(&f).unwrap();
+        }
+        assert_eq!(r.data[0], vec![1.5, 5.5]);
+        assert_eq!(r.data[1], vec![1.0, 1.0]);
+    }
+}

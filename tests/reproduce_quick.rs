@@ -1,0 +1,176 @@
+//! `armlock reproduce --quick` end to end: the page, its figures and the consistency of
+//! `summary.json` with an independent analysis and with itself.
+
+use armlock::design::Design;
+use armlock::response::analysis::{delayed_loop, econ_loop};
+use armlock::response::margins::{stability_margins, MarginSettings};
+use armlock::response::{arm_nulls, growing_poles};
+use serde_json::Value;
+use std::process::Command;
+
+fn num(v: &Value, path: &[&str]) -> f64 {
+    let mut x = v;
+    for p in path {
+        x = &x[*p];
+    }
+    x.as_f64()
+        .unwrap_or_else(|| panic!("summary.json: {} is not a number", path.join(".")))
+}
+
+#[test]
+fn quick_reproduction_is_complete_and_consistent() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let st = Command::new(env!("CARGO_BIN_EXE_armlock"))
+        .args(["reproduce", "--quick", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+
+    // The page: self-contained, every figure with axes and legends, the claims table.
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(!html.contains("<script src") && !html.contains("<link "));
+    let stripped = html
+        .replace("http://www.w3.org/2000/svg", "")
+        .replace("http://www.w3.org/1999/xlink", "");
+    assert!(
+        !stripped.contains("http://") && !stripped.contains("https://"),
+        "external link in the page"
+    );
+    for (id, labels) in [
+        (
+            "bode",
+            &[
+                "Frequency [Hz]",
+                "Magnitude [dB]",
+                "open loop |L|",
+                "closed loop",
+            ][..],
+        ),
+        (
+            "nyquist",
+            &["Re L", "Im L", "|1+L| = 1", "modulus margin"][..],
+        ),
+        (
+            "pulling",
+            &[
+                "Time [s]",
+                "Master laser [MHz]",
+                "arm-locked",
+                "free-running",
+            ][..],
+        ),
+        (
+            "asd",
+            &[
+                "Frequency noise ASD",
+                "gain limit",
+                "repeater residual",
+                "shot noise",
+            ][..],
+        ),
+        (
+            "table2",
+            &["Time [s]", "predicted envelope", "guard rail"][..],
+        ),
+    ] {
+        let start = html
+            .find(&format!("<figure id=\"fig-{id}\">"))
+            .unwrap_or_else(|| panic!("figure {id} missing"));
+        let end = start + html[start..].find("</figure>").unwrap();
+        let fig = &html[start..end];
+        assert!(fig.contains("<svg"), "{id} not inlined");
+        for l in labels {
+            let esc = l
+                .replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;");
+            assert!(
+                fig.contains(l) || fig.contains(&esc),
+                "figure {id}: no `{l}`"
+            );
+        }
+        assert!(out.join(format!("{id}.svg")).exists() && out.join(format!("{id}.png")).exists());
+    }
+    assert!(html.contains("claim in the paper") && html.contains("our value"));
+    assert!(html.contains("QUICK RUN"));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("![bode](bode.svg)") && md.contains("| quantity | claim in the paper |"));
+    for r in ["hifi-1s", "hifi-50s", "econ-2ks", "table2-econ"] {
+        assert!(
+            out.join("runs").join(r).join("manifest.json").exists(),
+            "{r}"
+        );
+        assert!(out.join("runs").join(r).join("data.csv").exists(), "{r}");
+    }
+
+    // summary.json against an independent analysis of the same designs.
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let d = Design::load("grace-fo").unwrap();
+    let m = stability_margins(&delayed_loop(&d), &MarginSettings::default());
+    let lo = m.lower_ugf.unwrap();
+    let up = m.upper_ugf.unwrap();
+    let fd = &s["frequency_domain"]["design"];
+    assert!((num(fd, &["lower_ugf_hz"]) / lo.f - 1.0).abs() < 1e-9);
+    assert!((num(fd, &["lower_ugf_phase_margin_deg"]) - lo.phase_margin_deg).abs() < 1e-6);
+    assert!((num(fd, &["upper_ugf_hz"]) / up.f - 1.0).abs() < 1e-9);
+    // The nulls bridged are the arm's nulls n/tau below the upper UGF.
+    let nulls = arm_nulls(d.link.tau_s, up.f).len() as f64;
+    assert_eq!(num(fd, &["nulls_bridged"]), nulls);
+    assert_eq!(fd["stable"], Value::Bool(true));
+    assert_eq!(
+        s["frequency_domain"]["table2"]["stable"],
+        Value::Bool(false)
+    );
+
+    // The time-domain suppression at 1 Hz against the noise budget: within 4 standard errors
+    // of the estimate (the error follows from the averages and bins used, and is checked to
+    // be small enough for the comparison to mean something).
+    let sup = &s["simulations"]["suppression_1hz"];
+    let (meas, pred, sd) = (
+        num(sup, &["measured"]),
+        num(sup, &["predicted"]),
+        num(sup, &["ln_std"]),
+    );
+    assert!(sd > 0.0 && sd < 0.3, "standard error {sd}");
+    assert!(
+        (meas / pred).ln().abs() < 4.0 * sd,
+        "measured {meas}, predicted {pred}, sd {sd}"
+    );
+    // The prediction itself: budget free/total near 1 Hz, recomputed here.
+    let b = armlock::response::noise_budget(
+        &delayed_loop(&d),
+        &armlock::response::analysis::budget_inputs(&d),
+        &[1.0],
+    );
+    let p1 = b.free_running[0] / b.total[0];
+    assert!(
+        (pred / p1 - 1.0).abs() < 0.15,
+        "band prediction {pred} vs {p1} at 1 Hz"
+    );
+
+    // table2's run grows at the rate of its economized loop's growing pole.
+    let t2 = Design::load("table2").unwrap();
+    let poles = growing_poles(&econ_loop(&t2).unwrap(), 6);
+    let efold = poles.poles[0].efold_s;
+    let g = &s["simulations"]["table2"];
+    assert!((num(g, &["efold_predicted_s"]) / efold - 1.0).abs() < 1e-9);
+    let measured = num(g, &["efold_measured_s"]);
+    assert!(
+        (measured / efold - 1.0).abs() < 0.1,
+        "e-folding {measured} vs {efold}"
+    );
+
+    // Every claim has a value; Doppler-dependent ones say why they are missing.
+    let claims = s["claims"].as_array().unwrap();
+    assert!(claims.len() >= 20);
+    for c in claims {
+        assert!(!c["ours"].as_str().unwrap().is_empty());
+    }
+}
