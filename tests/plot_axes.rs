@@ -214,3 +214,109 @@ fn stacked_panels_share_the_plot_edges() {
         Err(armlock::Error::Input { .. })
     ));
 }
+
+#[test]
+fn explicit_tick_step_and_outside_legend() {
+    let x = [1e-3, 1e1];
+    let y = [-170.0, 170.0];
+    let panel = Panel::new(
+        Axis::log("f [Hz]"),
+        Axis::linear("phase [deg]").range(-180.0, 180.0).step(90.0),
+    )
+    .series(Series::line("a long legend label for the phase", x, y));
+    let inside = Figure::new("p").panel(panel.clone());
+    let outside = Figure::new("p").panel(panel.legend(armlock::plot::Legend::Outside));
+    let fi = &inside.frames().unwrap()[0];
+    let fo = &outside.frames().unwrap()[0];
+    let vals: Vec<f64> = fi.y_ticks.iter().map(|t| t.value).collect();
+    assert_eq!(vals, [-180.0, -90.0, 0.0, 90.0, 180.0]);
+    let labels: Vec<&str> = fi
+        .y_ticks
+        .iter()
+        .filter_map(|t| t.label.as_deref())
+        .collect();
+    assert_eq!(labels, ["\u{2212}180", "\u{2212}90", "0", "90", "180"]);
+    // The outside legend takes room from the plot area, to the right.
+    assert!(fo.right < fi.right - 100, "{} vs {}", fo.right, fi.right);
+    assert_eq!(fo.left, fi.left);
+    let svg = outside.to_svg_string().unwrap();
+    let label_x: i32 = svg
+        .split("<text")
+        .find(|t| t.contains("a long legend label"))
+        .and_then(|t| t.split("x=\"").nth(1))
+        .and_then(|t| t.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    assert!(
+        label_x > fo.right,
+        "legend text at x = {label_x}, plot ends at {}",
+        fo.right
+    );
+}
+
+#[test]
+fn long_x_tick_labels_do_not_collide() {
+    // GPS-like times: labels need ~9 significant digits.
+    let t0 = 1.3e9;
+    let fig = Figure::new("t").size(330, 250).panel(
+        Panel::linear("GPS time [s]", "y").series(Series::line("", [t0, t0 + 100.0], [0.0, 1.0])),
+    );
+    let f = &fig.frames().unwrap()[0];
+    let mut xs: Vec<(f64, usize)> = f
+        .x_ticks
+        .iter()
+        .filter_map(|t| Some((f.x_px(t.value)?, t.label.as_ref()?.chars().count())))
+        .collect();
+    xs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(xs.len() >= 2);
+    // Generous bound on the label width: 11 px per character at 17 px font.
+    for w in xs.windows(2) {
+        let need = 0.5 * 11.0 * (w[0].1 + w[1].1) as f64;
+        assert!(w[1].0 - w[0].0 >= need, "labels {w:?} overlap");
+    }
+    // Labels distinguish the ticks.
+    let labels: std::collections::HashSet<_> =
+        f.x_ticks.iter().filter_map(|t| t.label.clone()).collect();
+    assert_eq!(labels.len(), f.x_ticks.len());
+}
+
+#[test]
+fn share_x_gives_stacked_panels_one_time_axis() {
+    let t: Vec<f64> = (0..=100).map(|i| i as f64).collect();
+    let fig = Figure::new("ts")
+        .share_x()
+        .panel(Panel::linear("", "y").series(Series::line("y", &t, &t)))
+        .panel(Panel::linear("t [s]", "r").series(Series::line("r", &t[..11], &t[..11])))
+        .panel(
+            Panel::linear("t [s]", "z")
+                .x_range(3.0, 4.0)
+                .series(Series::line("z", &t, &t)),
+        );
+    let f = fig.frames().unwrap();
+    // 0..100 padded by 4 % on both panels with an automatic x axis; the explicit one is kept.
+    assert!((f[0].x_range.0 + 4.0).abs() < 1e-12 && (f[0].x_range.1 - 104.0).abs() < 1e-12);
+    assert_eq!(f[0].x_range, f[1].x_range);
+    assert_eq!(f[2].x_range, (3.0, 4.0));
+    // y ranges stay per panel.
+    assert!(f[1].y_range.1 < 11.0);
+}
+
+#[test]
+fn a_short_panel_still_gets_two_labelled_y_ticks() {
+    let fig = Figure::new("ts")
+        .heights(&[3.0, 1.0])
+        .panel(Panel::linear("", "y").series(Series::line("", [0.0, 1.0], [0.0, 1.0])))
+        .panel(Panel::linear("t", "r").series(Series::line("", [0.0, 1.0], [0.0, 0.3])));
+    let f = &fig.frames().unwrap()[1];
+    assert!(
+        f.bottom - f.top < 70,
+        "a short panel: {} px",
+        f.bottom - f.top
+    );
+    let inside = f
+        .y_ticks
+        .iter()
+        .filter(|t| t.label.is_some() && t.value >= f.y_range.0 && t.value <= f.y_range.1)
+        .count();
+    assert!(inside >= 2, "{:?}", f.y_ticks);
+}

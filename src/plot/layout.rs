@@ -4,7 +4,7 @@ use std::sync::OnceLock;
 
 use plotters::style::{FontDesc, FontFamily, FontStyle};
 
-use super::{Cell, Figure, Item, Panel, Scale, SeriesKind};
+use super::{Axis, Cell, Figure, Item, Legend, Panel, Scale, SeriesKind};
 use crate::{Error, Result};
 
 /// Font sizes in px (SVG font-size is these / 1.24, plotters' convention).
@@ -261,21 +261,32 @@ fn superscript(e: i32) -> String {
 
 /// Ticks of a linear axis over `r` drawn `len` px long, about one per `spacing` px.
 pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
+    linear_ticks_step(r, auto_step(r, len, spacing))
+}
+
+/// A 1-2-5 step giving about one tick per `spacing` px.
+fn auto_step(r: (f64, f64), len: f64, spacing: f64) -> f64 {
     let (lo, hi) = r;
-    let n = (len / spacing).max(2.0);
+    // At least two intervals, except when the x labels were found too wide for the default
+    // spacing (95 px) and one interval is better than overlapping labels.
+    let n = (len / spacing).max(if spacing > 95.0 { 1.0 } else { 2.0 });
     let raw = (hi - lo) / n;
     let mag = pow10(raw.log10().floor() as i32);
     let nrm = raw / mag;
-    let step = mag
-        * if nrm <= 1.0 {
-            1.0
-        } else if nrm <= 2.0 {
-            2.0
-        } else if nrm <= 5.0 {
-            5.0
-        } else {
-            10.0
-        };
+    mag * if nrm <= 1.0 {
+        1.0
+    } else if nrm <= 2.0 {
+        2.0
+    } else if nrm <= 5.0 {
+        5.0
+    } else {
+        10.0
+    }
+}
+
+/// Ticks at the multiples of `step` inside `r`.
+fn linear_ticks_step(r: (f64, f64), step: f64) -> Vec<Tick> {
+    let (lo, hi) = r;
     if !(step.is_finite() && step > 0.0) {
         return Vec::new();
     }
@@ -298,7 +309,8 @@ pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
             } else {
                 let e = (v.abs().log10() + 1e-9).floor() as i32;
                 let dm = (e - step_exp).max(0) as usize;
-                minus(trim_mantissa(&format!("{v:.dm$e}")))
+                // Same number of mantissa digits on every tick (no trimming) so they line up.
+                minus(format!("{v:.dm$e}"))
             };
             Tick {
                 value: v,
@@ -382,11 +394,45 @@ pub(crate) fn log_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
     ticks
 }
 
-fn ticks_for(scale: Scale, r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
-    match scale {
-        Scale::Linear => linear_ticks(r, len, spacing),
-        Scale::Log10 => log_ticks(r, len, spacing),
+fn ticks_for(ax: &Axis, r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
+    match (ax.scale, ax.step) {
+        (Scale::Linear, Some(s)) if s > 0.0 && s.is_finite() && (r.1 - r.0) / s <= 200.0 => {
+            linear_ticks_step(r, s)
+        }
+        (Scale::Linear, _) => linear_ticks(r, len, spacing),
+        (Scale::Log10, _) => log_ticks(r, len, spacing),
     }
+}
+
+/// Labels of the items that appear in the legend.
+pub(crate) fn legend_labels(p: &Panel) -> Vec<&str> {
+    p.items
+        .iter()
+        .filter_map(|it| match it {
+            Item::Series(s) => Some(s.label.as_str()),
+            Item::HLine { label, .. }
+            | Item::VLine { label, .. }
+            | Item::Circle { label, .. }
+            | Item::Marker { label, .. } => Some(label.as_str()),
+            Item::Text { .. } => None,
+        })
+        .filter(|l| !l.is_empty())
+        .collect()
+}
+
+/// Legend row height, swatch width, and box size for `labels`.
+pub(crate) const LEGEND_ROW: i32 = LEGEND_PX as i32 + 7;
+pub(crate) const LEGEND_SWATCH: i32 = 34;
+pub(crate) fn legend_box(labels: &[&str]) -> (i32, i32) {
+    let text_w = labels
+        .iter()
+        .map(|l| text_size(l, LEGEND_PX, false).0)
+        .max()
+        .unwrap_or(0);
+    (
+        10 + LEGEND_SWATCH + 8 + text_w + 10,
+        8 + LEGEND_ROW * labels.len() as i32 + 2,
+    )
 }
 
 /// Origin string for errors about panel `k` (1-based in messages).
@@ -623,6 +669,25 @@ fn equal_aspect(
     )
 }
 
+/// Whether neighbouring labelled x ticks leave at least 12 px between their labels.
+fn x_labels_fit(f: &Frame) -> bool {
+    let map = f.x_map();
+    let mut prev: Option<(f64, i32)> = None;
+    for t in &f.x_ticks {
+        let (Some(label), Some(x)) = (t.label.as_deref(), map.px(t.value)) else {
+            continue;
+        };
+        let w = text_size(label, TICK_PX, false).0;
+        if let Some((px, pw)) = prev {
+            if (x - px).abs() < 0.5 * (w + pw) as f64 + 12.0 {
+                return false;
+            }
+        }
+        prev = Some((x, w));
+    }
+    true
+}
+
 /// Resolve every panel's frame. Assumes the font is registered.
 pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
     let origin = format!("figure '{}'", fig.title);
@@ -652,7 +717,17 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
                 check_range(&o, name, ax.scale, r)?;
                 return Ok(r);
             }
-            auto_range(ax.scale, axis_values(p, y)).ok_or_else(|| {
+            let values = if fig.share_x && !y {
+                // Values of every panel with an automatic x axis of the same scale.
+                fig.panels
+                    .iter()
+                    .filter(|(q, _)| q.x.range.is_none() && q.x.scale == ax.scale)
+                    .flat_map(|(q, _)| axis_values(q, false))
+                    .collect()
+            } else {
+                axis_values(p, y)
+            };
+            auto_range(ax.scale, values).ok_or_else(|| {
                 Error::input(
                     o.clone(),
                     format!(
@@ -678,7 +753,7 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
         let bottom = cy1 - (TICK_LEN + 4 + TICK_PX as i32 + 8 + LABEL_PX as i32 + 10);
         // The y ticks at the final height (before any equal-aspect widening) set the width of
         // the tick labels and so the left margin.
-        let yt = ticks_for(p.y.scale, yr, (bottom - top).max(1) as f64, 50.0);
+        let yt = ticks_for(&p.y, yr, (bottom - top).max(1) as f64, 50.0);
         let ylab_w = yt
             .iter()
             .filter_map(|t| t.label.as_deref())
@@ -686,10 +761,16 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
             .max()
             .unwrap_or(0);
         let left = cx0 + 12 + LABEL_PX as i32 + 10 + ylab_w + TICK_LEN + 4;
+        let labels = legend_labels(p);
+        let outside_legend = if p.legend == Legend::Outside && !labels.is_empty() {
+            legend_box(&labels).0 + 4
+        } else {
+            0
+        };
         out.push(Frame {
             left,
             top,
-            right: cx1 - 28,
+            right: cx1 - 28 - outside_legend,
             bottom,
             cell,
             x_scale: p.x.scale,
@@ -734,8 +815,18 @@ pub(crate) fn frames(fig: &Figure) -> Result<Vec<Frame>> {
                 hpx,
             );
         }
-        f.x_ticks = ticks_for(p.x.scale, f.x_range, wpx, 95.0);
-        f.y_ticks = ticks_for(p.y.scale, f.y_range, hpx, 50.0);
+        // Widen the x tick spacing until the labels do not collide (long labels such as
+        // 1.0000002e9 need more than the default).
+        let mut spacing = 95.0;
+        f.x_ticks = ticks_for(&p.x, f.x_range, wpx, spacing);
+        for _ in 0..8 {
+            if x_labels_fit(f) {
+                break;
+            }
+            spacing *= 1.4;
+            f.x_ticks = ticks_for(&p.x, f.x_range, wpx, spacing);
+        }
+        f.y_ticks = ticks_for(&p.y, f.y_range, hpx, 50.0);
     }
     Ok(out)
 }

@@ -24,16 +24,16 @@
 //! assert_eq!(sink.frames.len(), 40);
 //! ```
 
+mod block;
 pub mod config;
 pub mod discrete_loop;
 pub mod econ;
 pub mod hifi;
 pub mod output;
 pub mod sink;
-mod standin;
 
 pub use config::{DopplerInput, Model, NoiseSpec, SimConfig, Sources};
-pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop};
+pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop, Paths};
 
 use crate::Result;
 use config::DopplerCursor;
