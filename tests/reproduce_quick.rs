@@ -78,6 +78,23 @@ fn quick_reproduction_is_complete_and_consistent() {
             "table2",
             &["Time [s]", "predicted envelope", "guard rail"][..],
         ),
+        (
+            "doppler",
+            &[
+                "Frequency [Hz]",
+                "One-way Doppler ASD",
+                "before the low-pass",
+                "after the",
+            ][..],
+        ),
+        (
+            "lock-transient",
+            &[
+                "Lock time within the Doppler data [s]",
+                "Lock transient [MHz]",
+                "economized runs",
+            ][..],
+        ),
     ] {
         let start = html
             .find(&format!("<figure id=\"fig-{id}\">"))
@@ -167,7 +184,17 @@ fn quick_reproduction_is_complete_and_consistent() {
         "e-folding {measured} vs {efold}"
     );
 
-    // Every claim has a value; Doppler-dependent ones say why they are missing.
+    // The lock transient depends on the Doppler rate at lock: it varies across the orbit.
+    let ens = s["simulations"]["lock_ensemble"].as_array().unwrap();
+    let plan_n = s["run_plan"]["lock_times"].as_f64().unwrap() as usize;
+    assert_eq!(ens.len(), plan_n + 1);
+    let tr: Vec<f64> = ens.iter().map(|e| e[1].as_f64().unwrap()).collect();
+    let (mn, mx) = tr
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(mn > 0.0 && mx > 2.0 * mn, "transients {tr:?}");
+
+    // Every claim has a value.
     let claims = s["claims"].as_array().unwrap();
     assert!(claims.len() >= 20);
     for c in claims {

@@ -186,15 +186,14 @@ pub fn nyquist_figure(fr: &FreqResults) -> Result<Figure> {
         .grid(1, 2)
         .panel(build(10.0, 0.0, "locus for |L| < 20"))
         .panel(build(1.3, -0.6, "zoom: the circles around -1").legend(Legend::Hidden));
-    let v = &fr.analysis.delayed.nyquist;
     super::figure(
         "nyquist",
         format!(
             "Nyquist locus of {} (exact delay) and of the literal table2. Nyquist verdict for {}: {}; for table2: {}. Largest noise enhancement {} dB at {} Hz.",
             fr.design.name,
             fr.design.name,
-            verdict_words(v),
-            verdict_words(&fr.table2_analysis.delayed.nyquist),
+            verdict_words(&fr.analysis.delayed),
+            verdict_words(&fr.table2_analysis.delayed),
             fmt_num(m.peak_noise_enhancement.db),
             fmt_num(m.peak_noise_enhancement.f)
         ),
@@ -202,13 +201,12 @@ pub fn nyquist_figure(fr: &FreqResults) -> Result<Figure> {
     )
 }
 
-fn verdict_words(
-    v: &std::result::Result<crate::response::nyquist::NyquistVerdict, String>,
-) -> String {
-    match v {
-        Ok(v) if v.stable => "stable (no encirclement of -1)".into(),
-        Ok(v) => format!("UNSTABLE ({} encirclement(s) of -1)", v.encirclements),
-        Err(e) => format!("refused: {e}"),
+fn verdict_words(r: &crate::response::analysis::LoopReport) -> String {
+    match (&r.nyquist, &r.nyquist_refused) {
+        (Some(v), _) if v.stable => "stable (no encirclement of -1)".into(),
+        (Some(v), _) => format!("UNSTABLE ({} encirclement(s) of -1)", v.encirclements),
+        (None, Some(e)) => format!("refused: {e}"),
+        (None, None) => "refused".into(),
     }
 }
 

@@ -14,7 +14,10 @@ pub mod page;
 pub mod sims;
 
 use crate::design::Design;
-use crate::link::DopplerSeries;
+use crate::link::doppler::{summarize, ChainConfig, ChainOutput};
+use crate::link::readers::ReadOptions;
+use crate::plot::{Color, Legend, Panel, Series, Style};
+use crate::spectral::{welch, Detrend, WelchConfig};
 use crate::{Error, Result};
 use page::{Claim, Page, Section, Table, Verdict};
 use serde_json::{json, Value};
@@ -100,52 +103,81 @@ pub fn unavailable_claim(quantity: &str, paper: &str) -> Claim {
     }
 }
 
-/// The shipped GRACE day's one-way Doppler after the paper's chain, if this build has it.
-///
-/// INTEGRATOR: replace the body by `crate::link::doppler::shipped_day().map(Some)` (or the
-/// chain's equivalent) once the `doppler` branch is merged.
-pub fn shipped_doppler() -> Result<Option<DopplerSeries>> {
-    Ok(None)
+/// The shipped GRACE day through the paper's chain (range, finite difference, 1064 nm, spline
+/// to 10 Hz, 128-tap Bartlett low-pass), with every stage kept for Figure 3.
+pub fn shipped_chain() -> Result<ChainOutput> {
+    crate::link::doppler::process(None, &ReadOptions::default(), &ChainConfig::default())
 }
 
-/// The Doppler part (paper Figure 3): spectra before/after the low-pass, peak-to-peak, period.
-/// Needs the Doppler chain; until then a note.
+/// The Doppler part (paper Figure 3): one-way Doppler ASD before and after the low-pass,
+/// peak-to-peak and period.
 fn doppler_section(
-    _dop: Option<&DopplerSeries>,
+    chain: Option<&ChainOutput>,
     summary: &mut serde_json::Map<String, Value>,
-) -> Section {
+) -> Result<Section> {
     let mut s = Section::new("Doppler input (paper Fig. 3)");
-    match _dop {
-        Some(d) => {
-            let (lo, hi) = d
-                .one_way_hz
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
-            let period = sims::measured_period(&d.one_way_hz, d.dt);
-            s.text(format!(
-                "One-way Doppler from {}: {} s at {} Hz, peak-to-peak {} MHz, period {} s. Spectra before/after the low-pass: {NOT_AVAILABLE} (needs the doppler chain's spectra).",
-                d.source,
-                fmt_num(d.duration()),
-                fmt_num(1.0 / d.dt),
-                fmt_num((hi - lo) * 1e-6),
-                period.map_or("n/a".into(), fmt_num)
-            ));
-            summary.insert(
-                "doppler".into(),
-                json!({"source": d.source, "duration_s": d.duration(), "dt_s": d.dt,
-                       "one_way_peak_to_peak_hz": hi - lo, "period_s": period}),
-            );
-        }
-        None => {
-            s.text(format!(
-                "The Doppler chain on the shipped GRACE day (spectra before and after the 128-tap low-pass, peak-to-peak, period): {NOT_AVAILABLE}. The simulations below run without Doppler, so the lock transient, the pulling and the beat note are not reproduced."
-            ));
-            summary.insert("doppler".into(), Value::Null);
-        }
-    }
-    s
+    let Some(c) = chain else {
+        s.text(format!(
+            "The Doppler chain on the shipped GRACE day: {NOT_AVAILABLE}. The simulations below run without Doppler."
+        ));
+        summary.insert("doppler".into(), Value::Null);
+        return Ok(s);
+    };
+    let d = &c.series;
+    let sm = summarize(d, c.data.report.median_step_s);
+    let fs = 1.0 / d.dt;
+    let cfg = WelchConfig {
+        nperseg: Some(1 << 16),
+        detrend: Detrend::Linear,
+        ..WelchConfig::default()
+    };
+    let before = welch(&c.doppler_raw_hz, fs, &cfg)?;
+    let after = welch(&d.one_way_hz, fs, &cfg)?;
+    let fig = crate::plot::Figure::new("One-way Doppler from GRACE ranging (paper Fig. 3)")
+        .size(900, 560)
+        .panel(
+            Panel::loglog("Frequency [Hz]", "One-way Doppler ASD [Hz/√Hz]")
+                .series(
+                    Series::line(
+                        "after the 128-tap low-pass",
+                        &after.f[1..],
+                        &after.asd()[1..],
+                    )
+                    .color(Color::BLUE),
+                )
+                .series(
+                    Series::line("before the low-pass", &before.f[1..], &before.asd()[1..])
+                        .color(Color::VERMILLION)
+                        .dashed(),
+                )
+                .vline(
+                    c.config.fir_cutoff_hz,
+                    Style::new().dashed(),
+                    format!("-6 dB point {} Hz", fmt_num(c.config.fir_cutoff_hz)),
+                )
+                .legend(Legend::BottomLeft),
+        );
+    s.text(format!(
+        "{}: {} s at {} Hz; round-trip Doppler peak-to-peak {} MHz, RMS {} MHz, dominant period {} s (amplitude {} MHz).",
+        d.source,
+        fmt_num(sm.span_s),
+        fmt_num(sm.rate_hz),
+        fmt_num(sm.round_trip_p2p_hz * 1e-6),
+        fmt_num(sm.round_trip_rms_hz * 1e-6),
+        sm.dominant_period_s.map_or("n/a".into(), fmt_num),
+        sm.dominant_amplitude_hz.map_or("n/a".into(), |a| fmt_num(a * 1e-6)),
+    ));
+    s.figure(figure(
+        "doppler",
+        format!(
+            "ASD of the one-way Doppler before and after the low-pass (Welch, Hann, {} samples per segment at {} Hz). The shipped day is sampled every 10 s and brought to 10 Hz by a cubic spline, so above 0.05 Hz it holds little beyond the spline's own images; the low-pass acts above its -6 dB point.",
+            1 << 16,
+            fmt_num(fs)
+        ),
+        &fig,
+    )?);
+    summary.insert("doppler".into(), to_value(&sm)?);
+    Ok(s)
 }
 
 fn claims_table(claims: &[Claim]) -> Table {
@@ -182,7 +214,8 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     let t0 = Instant::now();
     let design = Design::load(&opts.design)?;
     let plan = sims::RunPlan::new(opts.quick);
-    let dop = shipped_doppler()?;
+    let chain = shipped_chain()?;
+    let dop = Some(chain.series.clone());
 
     // The analysis and the simulations are independent: run them side by side.
     let table2 = Design::load("table2")?;
@@ -229,7 +262,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     sections.push(s1);
 
     // 2. Doppler.
-    sections.push(doppler_section(dop.as_ref(), &mut summary));
+    sections.push(doppler_section(Some(&chain), &mut summary)?);
     match &dop {
         Some(d) => {
             let p = sims::pulling_estimate(&fr, d);
@@ -270,7 +303,18 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
         fmt_num(sr.wall_s)
     ));
     s3.figure(sims::pulling_figure(&sr)?);
-    s3.figure(sims::asd_figure(&sp, &fr, None)?);
+    // The round-trip Doppler's ASD for the budget's pulling curve.
+    let dop_asd = {
+        let rt: Vec<f64> = chain.series.one_way_hz.iter().map(|x| 2.0 * x).collect();
+        let cfg = WelchConfig {
+            nperseg: Some(1 << 16),
+            detrend: Detrend::Linear,
+            ..WelchConfig::default()
+        };
+        let w = welch(&rt, 1.0 / chain.series.dt, &cfg)?;
+        Some((w.f[1..].to_vec(), w.asd()[1..].to_vec()))
+    };
+    s3.figure(sims::asd_figure(&sp, &fr, dop_asd)?);
     sections.push(s3);
     let mut s4 = Section::new("The literal Table II in the time domain");
     s4.figure(sims::table2_figure(&sr, &fr, &nums.table2)?);

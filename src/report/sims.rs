@@ -11,9 +11,8 @@ use crate::design::Design;
 use crate::link::DopplerSeries;
 use crate::plot::{self, Color, Legend, Panel, Series, Style};
 use crate::response::pulling::pulling_from_series;
-use crate::sim::config::{actuator, repeater_controller};
 use crate::sim::sink::{ch, Control, Frame, FrameSink, Outcome};
-use crate::sim::{DopplerInput, Model, NoiseSpec, SimConfig, Simulation, Sources};
+use crate::sim::{DopplerInput, Model, SimConfig, Simulation};
 use crate::spectral::{welch, Detrend, Spectrum, WelchConfig};
 use crate::{Error, Result};
 use serde_json::{json, Value};
@@ -40,6 +39,9 @@ pub struct RunPlan {
     pub seed: u64,
     /// Rate of the slow saved series (Hz).
     pub saved_rate_hz: f64,
+    /// An extra lock time in the ensemble (s into the data): where MODEL.md reports the
+    /// paper's ~80 MHz transient.
+    pub paper_lock_s: f64,
 }
 
 impl RunPlan {
@@ -55,6 +57,7 @@ impl RunPlan {
                 lock_run_s: 100.0,
                 seed: 1,
                 saved_rate_hz: 10.0,
+                paper_lock_s: 1400.0,
             }
         } else {
             RunPlan {
@@ -66,6 +69,7 @@ impl RunPlan {
                 lock_run_s: 200.0,
                 seed: 1,
                 saved_rate_hz: 10.0,
+                paper_lock_s: 1400.0,
             }
         }
     }
@@ -227,42 +231,8 @@ fn outcome_json(o: &Outcome) -> Value {
 }
 
 /// A simulation configuration for `d` (its controller, rates, noise, lock time, guard).
-pub fn sim_config(d: &Design, model: Model, duration_s: f64, seed: u64) -> SimConfig {
-    let controller = match model {
-        Model::Hifi => d.controller_lti(),
-        Model::Econ => d
-            .economized_controller_lti()
-            .unwrap_or_else(|| d.controller_lti()),
-    };
-    let mut c = SimConfig::new(model, controller);
-    c.design_name = d.name.clone();
-    c.fs = match model {
-        Model::Hifi => d.sim.hifi_rate_hz,
-        Model::Econ => d.sim.econ_rate_hz,
-    };
-    c.duration_s = duration_s;
-    c.seed = seed;
-    c.lock_time_s = d.sim.lock_time_s;
-    c.guard_hz = d.sim.guard_hz;
-    c.laser_noise = NoiseSpec {
-        asd_at_1hz: d.noise.laser.asd_at_1hz,
-        exponent: d.noise.laser.exponent as f64,
-    };
-    c.shot_noise = NoiseSpec {
-        asd_at_1hz: d.noise.shot.asd_at_1hz,
-        exponent: d.noise.shot.exponent as f64,
-    };
-    c.sources = Sources {
-        master_laser: d.noise.laser.enabled,
-        repeater_laser: d.noise.laser.enabled,
-        master_shot: d.noise.shot.enabled,
-        repeater_shot: d.noise.shot.enabled,
-    };
-    c.repeater_controller = repeater_controller(d.repeater.ugf_hz);
-    c.actuator = actuator(d.actuator.pole_hz);
-    c.arm = d.econ_arm_lti();
-    c.tau_s = d.link.tau_s;
-    c
+pub fn sim_config(d: &Design, model: Model, duration_s: f64, seed: u64) -> Result<SimConfig> {
+    SimConfig::from_design(d, model, duration_s, seed)
 }
 
 /// Runs `cfg` and records `chans` at `saved_rate_hz` (`None`: every sample).
@@ -368,25 +338,23 @@ pub fn run_all(
     let dop = doppler.map(Arc::new);
     let d = dop.as_ref();
     let hf = with_doppler(
-        sim_config(design, Model::Hifi, plan.hifi_fast_s, plan.seed),
+        sim_config(design, Model::Hifi, plan.hifi_fast_s, plan.seed)?,
         d,
         0.0,
     );
     let hs = with_doppler(
-        sim_config(design, Model::Hifi, plan.hifi_slow_s, plan.seed),
+        sim_config(design, Model::Hifi, plan.hifi_slow_s, plan.seed)?,
         d,
         0.0,
     );
     let ec = with_doppler(
-        sim_config(design, Model::Econ, plan.econ_s, plan.seed),
+        sim_config(design, Model::Econ, plan.econ_s, plan.seed)?,
         d,
         0.0,
     );
-    let t2 = with_doppler(
-        sim_config(table2, Model::Econ, plan.table2_s, plan.seed),
-        d,
-        0.0,
-    );
+    // Without Doppler: the instability then grows from the loop's own noise, not from a
+    // lock transient, so its growth rate can be compared with the poles.
+    let t2 = sim_config(table2, Model::Econ, plan.table2_s, plan.seed)?;
     let name = |base: &str, s: f64| format!("{base}-{}", fmt_duration(s));
     let job = |n: String, c: &SimConfig, rate: Option<f64>| {
         let r = run_recorded(&n, c, &SAVED, rate);
@@ -455,12 +423,14 @@ fn lock_ensemble(
     };
     let period = orbit_period(series).min(series.duration() - plan.lock_run_s - 1.0);
     let n = plan.lock_times.max(1);
-    (0..n)
+    let mut starts: Vec<f64> = (0..n).map(|i| period * i as f64 / n as f64).collect();
+    starts.push(plan.paper_lock_s);
+    starts.sort_by(f64::total_cmp);
+    starts
         .into_par_iter()
-        .map(|i| {
-            let start = period * i as f64 / n as f64;
+        .map(|start| {
             let c = with_doppler(
-                sim_config(design, Model::Econ, plan.lock_run_s, plan.seed),
+                sim_config(design, Model::Econ, plan.lock_run_s, plan.seed)?,
                 Some(series),
                 start,
             );
@@ -494,14 +464,23 @@ pub fn measured_period(x: &[f64], dt: f64) -> Option<f64> {
     (ups.len() >= 2).then(|| (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64)
 }
 
-/// A Welch ASD of `x` with segments of `nperseg` (linear detrend per segment).
+/// A Welch ASD of `x` with segments of `nperseg`, pre-whitened by a second difference (and
+/// corrected by `|2 sin(pi f / fs)|^-4` in PSD): the lock transient and the free-running
+/// random walk put their power near DC, and without pre-whitening the window's sidelobes
+/// leak it into the bins near 1 Hz.
 fn asd(x: &[f64], fs: f64, nperseg: usize) -> Result<Spectrum> {
+    let d2: Vec<f64> = x.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
     let cfg = WelchConfig {
-        nperseg: Some(nperseg.min(x.len()).max(16)),
+        nperseg: Some(nperseg.min(d2.len()).max(16)),
         detrend: Detrend::Linear,
         ..WelchConfig::default()
     };
-    welch(x, fs, &cfg)
+    let mut sp = welch(&d2, fs, &cfg)?;
+    for (p, f) in sp.psd.iter_mut().zip(&sp.f) {
+        let h = 2.0 * (std::f64::consts::PI * f / fs).sin();
+        *p /= h.powi(4);
+    }
+    Ok(sp)
 }
 
 /// The largest power of two not above `n`.
@@ -546,34 +525,35 @@ fn after(r: &RunResult, ch: &str, skip_s: f64) -> Vec<f64> {
 
 /// Computes the measured spectra (part 4).
 pub fn spectra(s: &SimResults) -> Result<Spectra> {
-    // Skip the lock transient: a tenth of each run.
+    // Skip the lock transient: a fifth of each run.
     let slow = &s.hifi_slow;
-    let skip = 0.1 * slow.simulated_s();
+    let skip = 0.2 * slow.simulated_s();
     let ls = after(slow, "master", skip);
     let fs_ = after(slow, "master_free", skip);
     let seg_slow = pow2_below(ls.len() / 4);
     let a_l = asd(&ls, slow.saved_rate_hz, seg_slow)?;
     let a_f = asd(&fs_, slow.saved_rate_hz, seg_slow)?;
     let fast = &s.hifi_fast;
-    let skip_f = 0.1 * fast.simulated_s();
+    let skip_f = 0.2 * fast.simulated_s();
     let lf = after(fast, "master", skip_f);
     let ff = after(fast, "master_free", skip_f);
     let seg_fast = pow2_below(lf.len() / 4);
     let b_l = asd(&lf, fast.saved_rate_hz, seg_fast)?;
     let b_f = asd(&ff, fast.saved_rate_hz, seg_fast)?;
-    // Stitch where the fast run has at least 4 bins of resolution, at or above 1 Hz, and below
+    // Stitch where the fast run has at least 8 bins of resolution (its lowest bins still hold
+    // the lock transient's leakage), at or above 1 Hz, and below
     // the slow run's Nyquist/2 (where its boxcar decimation starts to roll off).
     let res_fast = fast.saved_rate_hz / seg_fast as f64;
-    let stitch = (4.0 * res_fast)
-        .max(1.0)
-        .min(0.5 * 0.5 * slow.saved_rate_hz)
-        .max(res_fast);
+    // Above 0.4 x its Nyquist frequency the slow run's boxcar decimation rolls off; a short
+    // (quick) fast run may then leave a gap between the two.
+    let stitch = (8.0 * res_fast).max(1.0);
+    let slow_top = stitch.min(0.4 * 0.5 * slow.saved_rate_hz);
     let mut f = Vec::new();
     let mut locked = Vec::new();
     let mut free = Vec::new();
     let mut eff = Vec::new();
     for i in 1..a_l.f.len() {
-        if a_l.f[i] < stitch {
+        if a_l.f[i] < slow_top {
             f.push(a_l.f[i]);
             locked.push(a_l.psd[i].sqrt());
             free.push(a_f.psd[i].sqrt());
@@ -589,7 +569,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
         }
     }
     let e = &s.econ;
-    let le = after(e, "master", 0.1 * e.simulated_s());
+    let le = after(e, "master", 0.2 * e.simulated_s());
     let seg_e = pow2_below(le.len() / 8);
     let c = asd(&le, e.saved_rate_hz, seg_e)?;
     Ok(Spectra {
@@ -601,7 +581,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
         econ_f: c.f[1..].to_vec(),
         econ_locked: c.psd[1..].iter().map(|p| p.sqrt()).collect(),
         settings: format!(
-            "Welch, Hann, 50 % overlap, linear detrend; first 10 % of each run skipped; {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
+            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend; first 20 % of each run skipped; {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
             fmt_num(slow.simulated_s()),
             fmt_num(slow.saved_rate_hz),
             seg_slow,
@@ -724,7 +704,7 @@ pub fn asd_figure(
         format!(
             "Measured ASDs of the locked and free-running master laser (same seed) against the noise budget. {}.{}",
             sp.settings,
-            if has_dop { "" } else { " Doppler pulling curve not available in this build (no Doppler data)." }
+            if has_dop { " Doppler pulling: the round-trip Doppler's ASD (Welch, 65536-sample segments) through |G/(1+L)|." } else { " Doppler pulling curve not available in this build (no Doppler data)." }
         ),
         &fig,
     )
@@ -893,7 +873,7 @@ pub fn table2_figure(s: &SimResults, fr: &FreqResults, g: &Growth) -> Result<Fig
     super::figure(
         "table2",
         format!(
-            "Economized run of table2 (stage 1 pole 70 mHz as printed): the master frequency grows {} until {} at {} s. Measured e-folding (fit over the last half) {} s; predicted from the closed-loop poles {} s at {} mHz.",
+            "Economized run of table2 (stage 1 pole 70 mHz as printed; no Doppler, so the growth starts from the noise): the master frequency grows {} until {} at {} s. Measured e-folding (fit over the last half) {} s; predicted from the closed-loop poles {} s at {} mHz.",
             if g.diverged { "and hits the guard rail" } else { "without reaching the guard rail" },
             if g.diverged { "the run stops" } else { "the end of the run" },
             fmt_num(g.stopped_s),
@@ -1066,8 +1046,13 @@ pub fn claims(s: &SimResults, n: &SimNumbers) -> Vec<Claim> {
             ),
             verdict: Verdict::judge(80e6, n.econ_lock_transient_hz, 0.25),
             note: format!(
-                "depends on the Doppler rate at lock: {} MHz across one orbit in the ensemble",
-                ensemble_range(&n.lock_ensemble)
+                "depends on the Doppler rate at lock: {} MHz across one orbit in the ensemble; {} MHz when locking {} s into the data",
+                ensemble_range(&n.lock_ensemble),
+                n.lock_ensemble
+                    .iter()
+                    .find(|x| x.0 == s.plan.paper_lock_s)
+                    .map_or("n/a".into(), |x| fmt_num(x.1 * 1e-6)),
+                fmt_num(s.plan.paper_lock_s)
             ),
         });
         out.push(Claim {
@@ -1212,7 +1197,16 @@ fn ensemble_range(e: &[(f64, f64)]) -> String {
 /// The pulling estimate from a Doppler series (Parseval, no spectral settings): the
 /// round-trip Doppler `2 D` through `G/(1+L)`, RMS.
 pub fn pulling_estimate(fr: &FreqResults, d: &DopplerSeries) -> f64 {
-    let rt: Vec<f64> = d.one_way_hz.iter().map(|x| 2.0 * x).collect();
+    // Remove the line through the end points, so that the FFT's periodic extension has no
+    // step (a step would leak into every bin through the loop's large gain near its UGF).
+    let n = d.one_way_hz.len();
+    let (a, b) = (d.one_way_hz[0], d.one_way_hz[n.saturating_sub(1)]);
+    let rt: Vec<f64> = d
+        .one_way_hz
+        .iter()
+        .enumerate()
+        .map(|(i, x)| 2.0 * (x - a - (b - a) * i as f64 / (n.max(2) - 1) as f64))
+        .collect();
     pulling_from_series(&fr.lp, d.dt, &rt)
 }
 
