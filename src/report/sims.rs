@@ -483,6 +483,23 @@ fn asd(x: &[f64], fs: f64, nperseg: usize) -> Result<Spectrum> {
     Ok(sp)
 }
 
+/// Divides out the block average's response `|sin(pi f K / fs) / (K sin(pi f / fs))|^2`
+/// (`K` samples at the simulation rate `fs` per saved sample), which is exact for the saved
+/// series up to aliasing.
+fn unbox(mut sp: Spectrum, r: &RunResult) -> Spectrum {
+    let k = (r.fs / r.saved_rate_hz).round();
+    if k > 1.0 {
+        for (p, f) in sp.psd.iter_mut().zip(&sp.f) {
+            let x = std::f64::consts::PI * f / r.fs;
+            if x > 0.0 {
+                let h = (x * k).sin() / (k * x.sin());
+                *p /= h * h;
+            }
+        }
+    }
+    sp
+}
+
 /// The largest power of two not above `n`.
 fn pow2_below(n: usize) -> usize {
     let mut p = 16usize;
@@ -531,8 +548,8 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let ls = after(slow, "master", skip);
     let fs_ = after(slow, "master_free", skip);
     let seg_slow = pow2_below(ls.len() / 4);
-    let a_l = asd(&ls, slow.saved_rate_hz, seg_slow)?;
-    let a_f = asd(&fs_, slow.saved_rate_hz, seg_slow)?;
+    let a_l = unbox(asd(&ls, slow.saved_rate_hz, seg_slow)?, slow);
+    let a_f = unbox(asd(&fs_, slow.saved_rate_hz, seg_slow)?, slow);
     let fast = &s.hifi_fast;
     let skip_f = 0.2 * fast.simulated_s();
     let lf = after(fast, "master", skip_f);
@@ -547,7 +564,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     // Above 0.4 x its Nyquist frequency the slow run's boxcar decimation rolls off; a short
     // (quick) fast run may then leave a gap between the two.
     let stitch = (8.0 * res_fast).max(1.0);
-    let slow_top = stitch.min(0.4 * 0.5 * slow.saved_rate_hz);
+    let slow_top = stitch.min(0.8 * 0.5 * slow.saved_rate_hz);
     let mut f = Vec::new();
     let mut locked = Vec::new();
     let mut free = Vec::new();
@@ -571,7 +588,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let e = &s.econ;
     let le = after(e, "master", 0.2 * e.simulated_s());
     let seg_e = pow2_below(le.len() / 8);
-    let c = asd(&le, e.saved_rate_hz, seg_e)?;
+    let c = unbox(asd(&le, e.saved_rate_hz, seg_e)?, e);
     Ok(Spectra {
         stitch_hz: stitch,
         f,
@@ -581,7 +598,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
         econ_f: c.f[1..].to_vec(),
         econ_locked: c.psd[1..].iter().map(|p| p.sqrt()).collect(),
         settings: format!(
-            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend; first 20 % of each run skipped; {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
+            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend, block-average response divided out; first 20 % of each run skipped; {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
             fmt_num(slow.simulated_s()),
             fmt_num(slow.saved_rate_hz),
             seg_slow,
