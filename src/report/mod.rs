@@ -337,7 +337,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     summary.insert("claims".into(), to_value(&claims)?);
 
     let mut sc = Section::new("Claims of the paper against our values");
-    sc.text("Every value in the third column is computed in this run (the analysis on the exact delay or the simulations above); the paper's statements are quoted as the paper's. 'see note' marks qualitative or unavailable comparisons.");
+    sc.text("Every value in the third column is computed in this run (the analysis on the exact delay or the simulations below); the paper's statements are quoted as the paper's. 'see note' marks qualitative or unavailable comparisons.");
     sc.table(claims_table(&claims));
     sections.insert(0, sc);
 
