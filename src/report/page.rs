@@ -59,6 +59,8 @@ pub struct Figure {
     pub caption: String,
     /// The SVG document.
     pub svg: String,
+    /// The same figure as PNG (empty if not rendered).
+    pub png: Vec<u8>,
 }
 
 /// A table with a header row.
@@ -311,6 +313,7 @@ mod tests {
             stem: "f".into(),
             caption: "cap".into(),
             svg: "<?xml version=\"1.0\"?>\n<svg width=\"1\"></svg>".into(),
+            png: Vec::new(),
         });
         let p = Page {
             title: "T".into(),
