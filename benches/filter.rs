@@ -107,6 +107,28 @@ fn decimator_8ch_100k_to_10(b: Bencher) {
     });
 }
 
+/// 8 channels 4 kHz -> 10 Hz (the economized model's saving path), one `push` per input frame.
+#[divan::bench]
+fn decimator_8ch_4k_to_10(b: Bencher) {
+    let dec = Decimator::new(4e3, 10.0).unwrap();
+    let mut st = dec.state(8);
+    let frames: Vec<[f64; 8]> = (0..BLOCK)
+        .map(|i| {
+            let x = i as f64;
+            [x, x.sin(), x.cos(), 1.0, -x, 0.5 * x, (0.1 * x).sin(), 2.0]
+        })
+        .collect();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for f in &frames {
+            if let Some(y) = dec.push(&mut st, f) {
+                acc += y[0];
+            }
+        }
+        black_box(acc)
+    });
+}
+
 /// One sample of the free-running laser noise (random walk of frequency) at 100 kHz.
 #[divan::bench]
 fn power_law_noise_sample(b: Bencher) {

@@ -17,8 +17,11 @@ use std::collections::HashMap;
 const ATTEN_DB: f64 = 110.0;
 /// Passband edge as a fraction of the output rate.
 const PASS: f64 = 0.4;
-/// Largest passband droop allowed for the boxcar stage (dB).
-const BOXCAR_DROOP_DB: f64 = 0.002;
+/// Largest passband droop allowed for the boxcar stage (dB). The Kaiser stages' ripple at
+/// 110 dB is about 3e-5 dB each, so 0.006 dB keeps the total well inside the 0.01 dB
+/// specification while letting 4 kHz -> 10 Hz start with boxcar^3 by 10 (4.5 multiply-adds
+/// per input instead of 5.45 with boxcar^3 by 5).
+const BOXCAR_DROOP_DB: f64 = 0.006;
 
 #[derive(Debug, Clone)]
 struct Stage {
@@ -87,10 +90,33 @@ impl Stage {
                 *a += h * v;
             }
         }
+        self.end_input(st)
+    }
+
+    /// [`Stage::push`] for a channel count known at compile time: the rows are fixed-size
+    /// arrays, so the channel loop is unrolled and vectorised without bounds checks (the
+    /// simulation's 8-channel frames take this path).
+    #[inline(always)]
+    fn push_n<const N: usize>(&self, st: &mut StageState, x: &[f64; N]) -> bool {
+        let m = self.m;
+        let coef = &self.coef[st.p * m..st.p * m + m];
+        let (rows, _) = st.acc.as_chunks_mut::<N>();
+        for (row, &h) in rows.iter_mut().zip(coef) {
+            for k in 0..N {
+                row[k] += h * x[k];
+            }
+        }
+        self.end_input(st)
+    }
+
+    /// Advances the phase; at the end of a block emits row 0 and shifts the rows down.
+    #[inline(always)]
+    fn end_input(&self, st: &mut StageState) -> bool {
         st.p += 1;
         if st.p < self.r {
             return false;
         }
+        let c = st.out.len();
         st.p = 0;
         st.out.copy_from_slice(&st.acc[..c]);
         st.acc.copy_within(c.., 0);
@@ -273,7 +299,7 @@ impl Decimator {
     /// Designs a decimator from `fs_in` to `fs_out` (Hz); `fs_in / fs_out` must be an integer.
     ///
     /// The plan minimises multiply-adds per input sample: an optional boxcar-cascade first
-    /// stage (order 1..=4, droop <= 0.002 dB at `0.4 fs_out`, >= 110 dB at
+    /// stage (order 1..=4, droop <= 0.006 dB at `0.4 fs_out`, >= 110 dB at
     /// `k fs_in/R1 +- fs_out/2`), then Kaiser stages whose stopbands start at
     /// `fs_stage_out - fs_out/2` (the final one at `fs_out/2`), each designed for 110 dB.
     /// 100 kHz -> 10 Hz: boxcar^2 by 25, then Kaiser stages (see `stages()`).
@@ -366,12 +392,22 @@ impl Decimator {
             st.out.copy_from_slice(frame);
             return Some(&st.out);
         }
-        if !self.stages[0].push(&mut st.stages[0], frame) {
+        // The first stage sees every input: specialise it for the simulation's 8 channels.
+        let ready = match <&[f64; 8]>::try_from(frame) {
+            Ok(f8) => self.stages[0].push_n::<8>(&mut st.stages[0], f8),
+            Err(_) => self.stages[0].push(&mut st.stages[0], frame),
+        };
+        if !ready {
             return None;
         }
         for i in 1..n {
             let (a, b) = st.stages.split_at_mut(i);
-            if !self.stages[i].push(&mut b[0], &a[i - 1].out) {
+            let x = &a[i - 1].out;
+            let ready = match <&[f64; 8]>::try_from(x.as_slice()) {
+                Ok(x8) => self.stages[i].push_n::<8>(&mut b[0], x8),
+                Err(_) => self.stages[i].push(&mut b[0], x),
+            };
+            if !ready {
                 return None;
             }
         }

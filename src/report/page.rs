@@ -176,7 +176,11 @@ impl Page {
             html_escape(&self.title)
         );
         if !self.subtitle.is_empty() {
-            let _ = writeln!(h, "<p class=\"subtitle\">{}</p>", html_escape(&self.subtitle));
+            let _ = writeln!(
+                h,
+                "<p class=\"subtitle\">{}</p>",
+                html_escape(&self.subtitle)
+            );
         }
         h.push_str("<nav><ol>\n");
         for (i, s) in self.sections.iter().enumerate() {
@@ -255,7 +259,11 @@ impl Page {
                         let _ = writeln!(
                             m,
                             "| {} |",
-                            t.header.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | ")
+                            t.header
+                                .iter()
+                                .map(|c| cell(c))
+                                .collect::<Vec<_>>()
+                                .join(" | ")
                         );
                         let _ = writeln!(m, "|{}", "---|".repeat(t.header.len()));
                         for r in &t.rows {

@@ -39,9 +39,10 @@ pub struct EconState {
 
 impl Econ {
     pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
-        // Prewarped: every controller corner below Nyquist lands exactly.
-        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::BilinearPrewarp)?;
-        let arm = System::from_lti(&cfg.arm, cfg.fs, Method::BilinearPrewarp)?;
+        // Plain bilinear: 3-4x closer to the continuous loop up to the upper UGF than
+        // prewarping every corner (notes/closing-filter.md; see `discrete_loop` tests).
+        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        let arm = System::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
         let (gm, arm) = (Block::new(gm), Block::new(arm));
         let (dg, dt) = (gm.d, arm.d);
         Ok(Econ {

@@ -65,8 +65,9 @@ pub struct HifiState {
 
 impl Hifi {
     pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
-        // Prewarped: every controller corner below Nyquist lands exactly.
-        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::BilinearPrewarp)?;
+        // Plain bilinear: 3-4x closer to the continuous loop up to the upper UGF than
+        // prewarping every corner (notes/closing-filter.md; see `discrete_loop` tests).
+        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
         // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (MODEL.md 4).
         let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
         let act = System::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
