@@ -176,11 +176,7 @@ impl Page {
             html_escape(&self.title)
         );
         if !self.subtitle.is_empty() {
-            let _ = writeln!(
-                h,
-                "<p class=\"subtitle\">{}</p>",
-                html_escape(&self.subtitle)
-            );
+            let _ = writeln!(h, "<p class=\"subtitle\">{}</p>", html_escape(&self.subtitle));
         }
         h.push_str("<nav><ol>\n");
         for (i, s) in self.sections.iter().enumerate() {
@@ -259,11 +255,7 @@ impl Page {
                         let _ = writeln!(
                             m,
                             "| {} |",
-                            t.header
-                                .iter()
-                                .map(|c| cell(c))
-                                .collect::<Vec<_>>()
-                                .join(" | ")
+                            t.header.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | ")
                         );
                         let _ = writeln!(m, "|{}", "---|".repeat(t.header.len()));
                         for r in &t.rows {
