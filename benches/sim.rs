@@ -31,7 +31,9 @@ fn sim(model: Model, duration_s: f64) -> Simulation {
     Simulation::new(&SimConfig::from_design(&d, model, duration_s, 1).unwrap()).unwrap()
 }
 
-const HIFI_S: f64 = 2.0;
+/// The paper's shortest hifi run (10 s): long enough that the writer's fixed costs (files
+/// created, `run.npz` packed) do not dominate, as they did with 2 s.
+const HIFI_S: f64 = 10.0;
 const ECON_S: f64 = 500.0;
 
 #[divan::bench(sample_count = 10)]
