@@ -155,6 +155,9 @@ pub struct Decimator {
     fs_in: f64,
     fs_out: f64,
     ratio: usize,
+    /// Whether the CPU has AVX2 (detected once): the 8-channel path then runs with 4-wide
+    /// vectors. Same operations, no FMA, so the results are bit-identical either way.
+    avx2: bool,
 }
 
 /// Per-run state of a [`Decimator`] for a fixed number of channels; its memory is fixed.
@@ -180,6 +183,18 @@ impl DecimatorState {
     /// Number of channels.
     pub fn channels(&self) -> usize {
         self.out.len()
+    }
+}
+
+/// Whether the CPU supports AVX2 (false off x86_64).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -356,6 +371,7 @@ impl Decimator {
             fs_in,
             fs_out,
             ratio: d,
+            avx2: has_avx2(),
         })
     }
 
@@ -392,26 +408,49 @@ impl Decimator {
             st.out.copy_from_slice(frame);
             return Some(&st.out);
         }
-        // The first stage sees every input: specialise it for the simulation's 8 channels.
-        let ready = match <&[f64; 8]>::try_from(frame) {
-            Ok(f8) => self.stages[0].push_n::<8>(&mut st.stages[0], f8),
-            Err(_) => self.stages[0].push(&mut st.stages[0], frame),
-        };
-        if !ready {
+        if let Ok(f8) = <&[f64; 8]>::try_from(frame) {
+            #[cfg(target_arch = "x86_64")]
+            if self.avx2 {
+                // SAFETY: the CPU supports AVX2 (detected at run time in `new`).
+                return unsafe { self.push8_avx2(st, f8) };
+            }
+            return self.push8(st, f8);
+        }
+        if !self.stages[0].push(&mut st.stages[0], frame) {
             return None;
         }
         for i in 1..n {
             let (a, b) = st.stages.split_at_mut(i);
-            let x = &a[i - 1].out;
-            let ready = match <&[f64; 8]>::try_from(x.as_slice()) {
-                Ok(x8) => self.stages[i].push_n::<8>(&mut b[0], x8),
-                Err(_) => self.stages[i].push(&mut b[0], x),
-            };
-            if !ready {
+            if !self.stages[i].push(&mut b[0], &a[i - 1].out) {
                 return None;
             }
         }
         Some(&st.stages[n - 1].out)
+    }
+
+    /// [`Decimator::push`] for 8-channel frames (the simulation's): every stage's rows are
+    /// `[f64; 8]` arrays, so the channel loops unroll and vectorise.
+    #[inline(always)]
+    fn push8<'a>(&self, st: &'a mut DecimatorState, frame: &[f64; 8]) -> Option<&'a [f64]> {
+        let n = self.stages.len();
+        if !self.stages[0].push_n::<8>(&mut st.stages[0], frame) {
+            return None;
+        }
+        for i in 1..n {
+            let (a, b) = st.stages.split_at_mut(i);
+            let x: &[f64; 8] = a[i - 1].out.as_slice().try_into().ok()?;
+            if !self.stages[i].push_n::<8>(&mut b[0], x) {
+                return None;
+            }
+        }
+        Some(&st.stages[n - 1].out)
+    }
+
+    /// [`Decimator::push8`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn push8_avx2<'a>(&self, st: &'a mut DecimatorState, frame: &[f64; 8]) -> Option<&'a [f64]> {
+        self.push8(st, frame)
     }
 
     /// Group delay (s): the output returned at input time `t` estimates the input at
