@@ -17,8 +17,11 @@ use std::collections::HashMap;
 const ATTEN_DB: f64 = 110.0;
 /// Passband edge as a fraction of the output rate.
 const PASS: f64 = 0.4;
-/// Largest passband droop allowed for the boxcar stage (dB).
-const BOXCAR_DROOP_DB: f64 = 0.002;
+/// Largest passband droop allowed for the boxcar stage (dB). The Kaiser stages' ripple at
+/// 110 dB is about 3e-5 dB each, so 0.006 dB keeps the total well inside the 0.01 dB
+/// specification while letting 4 kHz -> 10 Hz start with boxcar^3 by 10 (4.5 multiply-adds
+/// per input instead of 5.45 with boxcar^3 by 5).
+const BOXCAR_DROOP_DB: f64 = 0.006;
 
 #[derive(Debug, Clone)]
 struct Stage {
@@ -87,10 +90,33 @@ impl Stage {
                 *a += h * v;
             }
         }
+        self.end_input(st)
+    }
+
+    /// [`Stage::push`] for a channel count known at compile time: the rows are fixed-size
+    /// arrays, so the channel loop is unrolled and vectorised without bounds checks (the
+    /// simulation's 8-channel frames take this path).
+    #[inline(always)]
+    fn push_n<const N: usize>(&self, st: &mut StageState, x: &[f64; N]) -> bool {
+        let m = self.m;
+        let coef = &self.coef[st.p * m..st.p * m + m];
+        let (rows, _) = st.acc.as_chunks_mut::<N>();
+        for (row, &h) in rows.iter_mut().zip(coef) {
+            for k in 0..N {
+                row[k] += h * x[k];
+            }
+        }
+        self.end_input(st)
+    }
+
+    /// Advances the phase; at the end of a block emits row 0 and shifts the rows down.
+    #[inline(always)]
+    fn end_input(&self, st: &mut StageState) -> bool {
         st.p += 1;
         if st.p < self.r {
             return false;
         }
+        let c = st.out.len();
         st.p = 0;
         st.out.copy_from_slice(&st.acc[..c]);
         st.acc.copy_within(c.., 0);
@@ -129,6 +155,9 @@ pub struct Decimator {
     fs_in: f64,
     fs_out: f64,
     ratio: usize,
+    /// Whether the CPU has AVX2 (detected once): the 8-channel path then runs with 4-wide
+    /// vectors. Same operations, no FMA, so the results are bit-identical either way.
+    avx2: bool,
 }
 
 /// Per-run state of a [`Decimator`] for a fixed number of channels; its memory is fixed.
@@ -154,6 +183,18 @@ impl DecimatorState {
     /// Number of channels.
     pub fn channels(&self) -> usize {
         self.out.len()
+    }
+}
+
+/// Whether the CPU supports AVX2 (false off x86_64).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -273,7 +314,7 @@ impl Decimator {
     /// Designs a decimator from `fs_in` to `fs_out` (Hz); `fs_in / fs_out` must be an integer.
     ///
     /// The plan minimises multiply-adds per input sample: an optional boxcar-cascade first
-    /// stage (order 1..=4, droop <= 0.002 dB at `0.4 fs_out`, >= 110 dB at
+    /// stage (order 1..=4, droop <= 0.006 dB at `0.4 fs_out`, >= 110 dB at
     /// `k fs_in/R1 +- fs_out/2`), then Kaiser stages whose stopbands start at
     /// `fs_stage_out - fs_out/2` (the final one at `fs_out/2`), each designed for 110 dB.
     /// 100 kHz -> 10 Hz: boxcar^2 by 25, then Kaiser stages (see `stages()`).
@@ -330,6 +371,7 @@ impl Decimator {
             fs_in,
             fs_out,
             ratio: d,
+            avx2: has_avx2(),
         })
     }
 
@@ -366,6 +408,14 @@ impl Decimator {
             st.out.copy_from_slice(frame);
             return Some(&st.out);
         }
+        if let Ok(f8) = <&[f64; 8]>::try_from(frame) {
+            #[cfg(target_arch = "x86_64")]
+            if self.avx2 {
+                // SAFETY: the CPU supports AVX2 (detected at run time in `new`).
+                return unsafe { self.push8_avx2(st, f8) };
+            }
+            return self.push8(st, f8);
+        }
         if !self.stages[0].push(&mut st.stages[0], frame) {
             return None;
         }
@@ -376,6 +426,31 @@ impl Decimator {
             }
         }
         Some(&st.stages[n - 1].out)
+    }
+
+    /// [`Decimator::push`] for 8-channel frames (the simulation's): every stage's rows are
+    /// `[f64; 8]` arrays, so the channel loops unroll and vectorise.
+    #[inline(always)]
+    fn push8<'a>(&self, st: &'a mut DecimatorState, frame: &[f64; 8]) -> Option<&'a [f64]> {
+        let n = self.stages.len();
+        if !self.stages[0].push_n::<8>(&mut st.stages[0], frame) {
+            return None;
+        }
+        for i in 1..n {
+            let (a, b) = st.stages.split_at_mut(i);
+            let x: &[f64; 8] = a[i - 1].out.as_slice().try_into().ok()?;
+            if !self.stages[i].push_n::<8>(&mut b[0], x) {
+                return None;
+            }
+        }
+        Some(&st.stages[n - 1].out)
+    }
+
+    /// [`Decimator::push8`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn push8_avx2<'a>(&self, st: &'a mut DecimatorState, frame: &[f64; 8]) -> Option<&'a [f64]> {
+        self.push8(st, frame)
     }
 
     /// Group delay (s): the output returned at input time `t` estimates the input at
