@@ -123,7 +123,27 @@ fn quick_reproduction_is_complete_and_consistent() {
             out.join("runs").join(r).join("manifest.json").exists(),
             "{r}"
         );
-        assert!(out.join("runs").join(r).join("data.csv").exists(), "{r}");
+        // The runs are written by `armlock simulate`'s writer: run.npz + its manifest.
+        let rd = out.join("runs").join(r);
+        assert!(
+            rd.join("run.npz").exists() && !rd.join("data.csv").exists(),
+            "{r}"
+        );
+        let m = armlock::sim::output::Manifest::read(&rd.join("manifest.json")).unwrap();
+        // One output per decimation factor of inputs (give or take the last one).
+        let expect = m.samples_simulated as f64 * m.save_rate_hz / m.info.sample_rate_hz;
+        assert!(
+            (m.samples_saved as f64 - expect).abs() <= 1.0,
+            "{r}: {} saved",
+            m.samples_saved
+        );
+        if r != "hifi-1s" {
+            assert_eq!(m.save_rate_hz, 10.0, "{r}");
+            assert!(m.decimator_delay_s > 0.0, "{r}");
+        }
+        if r != "table2-econ" {
+            assert!(m.completed, "{r}: {}", m.status);
+        }
     }
 
     // summary.json against an independent analysis of the same designs.
@@ -193,6 +213,34 @@ fn quick_reproduction_is_complete_and_consistent() {
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     assert!(mn > 0.0 && mx > 2.0 * mn, "transients {tr:?}");
+
+    // The models' agreement below 10 Hz (discrete loops, as simulated) against the
+    // continuous loops computed here: discretisation at 4 and 100 kHz moves 1/(1+L) by far
+    // less than the tolerance below 10 Hz.
+    let ma = &s["model_agreement"];
+    let (mut db, mut deg) = (0.0f64, 0.0f64);
+    let ch = armlock::sim::SimConfig::from_design(&d, armlock::sim::Model::Hifi, 1.0, 1).unwrap();
+    let ce = armlock::sim::SimConfig::from_design(&d, armlock::sim::Model::Econ, 1.0, 1).unwrap();
+    for k in 0..=400 {
+        let f = 1e-3 * 10f64.powf(4.0 * k as f64 / 400.0);
+        let sh = 1.0 / (1.0 + armlock::sim::continuous_open_loop(&ch, f));
+        let se = 1.0 / (1.0 + armlock::sim::continuous_open_loop(&ce, f));
+        let r = se / sh;
+        db = db.max((20.0 * r.norm().log10()).abs());
+        deg = deg.max(r.arg().to_degrees().abs());
+    }
+    let (mdb, mdeg) = (
+        ma["max_db"][0].as_f64().unwrap(),
+        ma["max_deg"][0].as_f64().unwrap(),
+    );
+    assert!(
+        (mdb - db).abs() < 0.1,
+        "discrete {mdb} dB vs continuous {db} dB"
+    );
+    assert!(
+        (mdeg - deg).abs() < 1.0,
+        "discrete {mdeg} deg vs continuous {deg} deg"
+    );
 
     // Every claim has a value.
     let claims = s["claims"].as_array().unwrap();

@@ -225,7 +225,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
             progress("finished the frequency-domain analysis");
             r
         },
-        || sims::run_all(&design, &table2, plan, dop.clone(), progress),
+        || sims::run_all(&design, &table2, plan, &opts.out, dop.clone(), progress),
     );
     let fr = fr?;
     let sr = sr?;
@@ -330,6 +330,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     sections.push(s5);
 
     summary.insert("simulations".into(), to_value(&nums)?);
+    summary.insert("model_agreement".into(), to_value(&sr.model_agreement)?);
     summary.insert(
         "spectra".into(),
         json!({"settings": sp.settings, "stitch_hz": sp.stitch_hz}),
@@ -354,7 +355,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
         sections,
     };
     let summary = Value::Object(summary);
-    let files = write_report(&opts.out, &page, &summary, &sr)?;
+    let files = write_report(&opts.out, &page, &summary)?;
     Ok(Outcome {
         page,
         summary,
@@ -384,12 +385,7 @@ fn outcome_words(o: &crate::sim::sink::Outcome) -> String {
 }
 
 /// Writes the page, the figures, the summary and the runs.
-fn write_report(
-    dir: &Path,
-    page: &Page,
-    summary: &Value,
-    sr: &sims::SimResults,
-) -> Result<Vec<PathBuf>> {
+fn write_report(dir: &Path, page: &Page, summary: &Value) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut files = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
@@ -411,9 +407,6 @@ fn write_report(
         if !f.png.is_empty() {
             put(&format!("{}.png", f.stem), &f.png)?;
         }
-    }
-    for r in [&sr.hifi_fast, &sr.hifi_slow, &sr.econ, &sr.table2] {
-        r.write(dir)?;
     }
     Ok(files)
 }

@@ -11,12 +11,12 @@ use crate::design::Design;
 use crate::link::DopplerSeries;
 use crate::plot::{self, Color, Legend, Panel, Series, Style};
 use crate::response::pulling::pulling_from_series;
-use crate::sim::sink::{ch, Control, Frame, FrameSink, Outcome};
+use crate::sim::output::{DesignInfo, DopplerInfo, RunInfo, RunWriter, Saver, WriterOptions};
+use crate::sim::sink::{ch, Control, Outcome};
 use crate::sim::{DopplerInput, Model, SimConfig, Simulation};
 use crate::spectral::{welch, Detrend, Spectrum, WelchConfig};
 use crate::{Error, Result};
-use serde_json::{json, Value};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -75,50 +75,6 @@ impl RunPlan {
     }
 }
 
-/// Records chosen channels of every frame, block-averaged over `factor` samples (a boxcar
-/// anti-alias filter before downsampling; `factor = 1` keeps every sample).
-#[derive(Debug, Clone)]
-pub struct Recorder {
-    factor: usize,
-    chans: Vec<usize>,
-    acc: Vec<f64>,
-    count: usize,
-    /// One series per recorded channel.
-    pub data: Vec<Vec<f64>>,
-}
-
-impl Recorder {
-    /// Records `chans` (indices of [`crate::sim::sink::CHANNELS`]) every `factor` samples.
-    pub fn new(chans: &[usize], factor: usize, capacity: usize) -> Self {
-        Recorder {
-            factor: factor.max(1),
-            chans: chans.to_vec(),
-            acc: vec![0.0; chans.len()],
-            count: 0,
-            data: chans.iter().map(|_| Vec::with_capacity(capacity)).collect(),
-        }
-    }
-}
-
-impl FrameSink for Recorder {
-    #[inline]
-    fn push(&mut self, frame: &Frame) -> Result<()> {
-        for (a, &c) in self.acc.iter_mut().zip(&self.chans) {
-            *a += frame[c];
-        }
-        self.count += 1;
-        if self.count == self.factor {
-            let k = 1.0 / self.factor as f64;
-            for (d, a) in self.data.iter_mut().zip(self.acc.iter_mut()) {
-                d.push(*a * k);
-                *a = 0.0;
-            }
-            self.count = 0;
-        }
-        Ok(())
-    }
-}
-
 /// One finished run: saved series and how it went.
 #[derive(Debug, Clone)]
 pub struct RunResult {
@@ -144,9 +100,17 @@ pub struct RunResult {
     pub lock_time_s: f64,
     /// Where the Doppler came from.
     pub doppler: String,
-    /// Saved channel names.
+    /// The anti-alias decimator's delay (s; 0 at the full rate): the saved samples with
+    /// `t` below it hold its start-up transient.
+    pub decimator_delay_s: f64,
+    /// The run's directory (`run.npz` + `manifest.json`).
+    pub dir: PathBuf,
+    /// Time stamps of the saved samples (s), read back from `run.npz` (corrected for the
+    /// decimator's delay, so the first ones are negative).
+    pub t: Vec<f64>,
+    /// Channel names read back.
     pub channels: Vec<&'static str>,
-    /// Saved series, one per channel.
+    /// Saved series read back from `run.npz`, one per channel.
     pub data: Vec<Vec<f64>>,
 }
 
@@ -159,10 +123,15 @@ impl RunResult {
             .map(|i| self.data[i].as_slice())
     }
 
-    /// Time of saved sample `i` (s): the centre of its averaging block.
+    /// Time of saved sample `i` (s), from `run.npz`.
     pub fn time(&self, i: usize) -> f64 {
-        let k = (self.fs / self.saved_rate_hz).round().max(1.0);
-        (i as f64 * k + 0.5 * (k - 1.0)) / self.fs
+        self.t[i]
+    }
+
+    /// First time (s) free of the decimator's start-up transient: its delay past the
+    /// first input sample (the filter then sees only simulated samples).
+    pub fn valid_from_s(&self) -> f64 {
+        self.decimator_delay_s
     }
 
     /// Simulated time actually run (s).
@@ -172,62 +141,6 @@ impl RunResult {
             Outcome::Interrupted { at_s } | Outcome::Diverged { at_s, .. } => at_s,
         }
     }
-
-    /// Writes `DIR/runs/NAME/data.csv` and `manifest.json`.
-    pub fn write(&self, dir: &Path) -> Result<()> {
-        let d = dir.join("runs").join(&self.name);
-        std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
-        let p = d.join("data.csv");
-        let mut w = csv::Writer::from_path(&p)
-            .map_err(|e| Error::failed(format!("{}: {e}", p.display())))?;
-        let mut head = vec!["t_s".to_string()];
-        head.extend(self.channels.iter().map(|c| format!("{c}_hz")));
-        w.write_record(&head)
-            .map_err(|e| Error::failed(format!("{}: {e}", p.display())))?;
-        let n = self.data.first().map_or(0, |v| v.len());
-        let mut rec = Vec::with_capacity(head.len());
-        for i in 0..n {
-            rec.clear();
-            rec.push(format!("{:.6}", self.time(i)));
-            for c in &self.data {
-                rec.push(format!("{:e}", c[i]));
-            }
-            w.write_record(&rec)
-                .map_err(|e| Error::failed(format!("{}: {e}", p.display())))?;
-        }
-        w.flush().map_err(|e| Error::io(&p, e))?;
-        let m = json!({
-            "name": self.name,
-            "model": self.model.name(),
-            "design": self.design,
-            "fs_hz": self.fs,
-            "saved_rate_hz": self.saved_rate_hz,
-            "saved_as": "block averages over 1/saved_rate (boxcar), time = block centre",
-            "duration_s": self.duration_s,
-            "simulated_s": self.simulated_s(),
-            "seed": self.seed,
-            "lock_time_s": self.lock_time_s,
-            "doppler": self.doppler,
-            "outcome": outcome_json(&self.outcome),
-            "wall_s": self.wall_s,
-            "channels": self.channels,
-            "units": "Hz",
-            "armlock_version": env!("CARGO_PKG_VERSION"),
-        });
-        let mp = d.join("manifest.json");
-        std::fs::write(&mp, serde_json::to_string_pretty(&m).unwrap_or_default())
-            .map_err(|e| Error::io(&mp, e))
-    }
-}
-
-fn outcome_json(o: &Outcome) -> Value {
-    match *o {
-        Outcome::Completed => json!({"completed": true}),
-        Outcome::Interrupted { at_s } => json!({"interrupted_at_s": at_s}),
-        Outcome::Diverged { at_s, value_hz } => {
-            json!({"diverged_at_s": at_s, "value_hz": value_hz})
-        }
-    }
 }
 
 /// A simulation configuration for `d` (its controller, rates, noise, lock time, guard).
@@ -235,45 +148,93 @@ pub fn sim_config(d: &Design, model: Model, duration_s: f64, seed: u64) -> Resul
     SimConfig::from_design(d, model, duration_s, seed)
 }
 
-/// Runs `cfg` and records `chans` at `saved_rate_hz` (`None`: every sample).
+/// Runs `cfg` into `dir` through the same writer as `armlock simulate` ([`RunWriter`] with
+/// a [`Saver`]: every sample, or the filter module's anti-alias decimator to
+/// `saved_rate_hz`), so `dir` holds `run.npz` and `manifest.json`; then reads `t` and
+/// `chans` back from `run.npz` for the figures and numbers.
 pub fn run_recorded(
     name: &str,
+    design: &Design,
     cfg: &SimConfig,
+    dir: &Path,
     chans: &[usize],
     saved_rate_hz: Option<f64>,
 ) -> Result<RunResult> {
     let t0 = Instant::now();
     let sim = Simulation::new(cfg)?;
-    let factor = saved_rate_hz.map_or(1, |r| (cfg.fs / r).round().max(1.0) as usize);
-    let cap = (cfg.samples() as usize) / factor + 1;
-    let mut rec = Recorder::new(chans, factor, cap);
-    let outcome = sim.run(cfg.seed, &mut rec, Control::default())?;
+    let saver = Saver::new(cfg.fs, saved_rate_hz)?;
+    let (doppler, start_s) = match &cfg.doppler {
+        DopplerInput::Series { series, start_s } => {
+            (format!("{} from {} s", series.source, start_s), *start_s)
+        }
+        DopplerInput::Analytic { amplitude_hz, .. } if *amplitude_hz == 0.0 => {
+            ("none (zero)".into(), 0.0)
+        }
+        DopplerInput::Analytic { .. } => ("analytic sine".into(), 0.0),
+    };
+    let info = RunInfo {
+        command_line: std::env::args().collect(),
+        design: DesignInfo {
+            name: design.name.clone(),
+            origin: design.origin.clone(),
+            toml: design.source_text.clone(),
+        },
+        model: cfg.model.name().to_string(),
+        seed: cfg.seed,
+        sample_rate_hz: cfg.fs,
+        duration_requested_s: cfg.duration_s,
+        doppler: DopplerInfo {
+            source: doppler.clone(),
+            start_s,
+        },
+        lock_time_s: cfg.lock_time_s.is_finite().then_some(cfg.lock_time_s),
+        guard_hz: Some(cfg.guard_hz),
+        options: vec![format!("armlock reproduce: {name}")],
+    };
+    let mut w = RunWriter::create(dir, info, saver, WriterOptions::default())?;
+    let result = sim.run(cfg.seed, &mut w, Control::default());
+    let manifest = w.finish(&result)?;
+    let outcome = result?;
+    let (t, data) = read_npz(dir, chans)?;
     Ok(RunResult {
         name: name.to_string(),
         model: cfg.model,
         design: cfg.design_name.clone(),
         fs: cfg.fs,
-        saved_rate_hz: cfg.fs / factor as f64,
+        saved_rate_hz: manifest.save_rate_hz,
         duration_s: cfg.duration_s,
         seed: cfg.seed,
         outcome,
         wall_s: t0.elapsed().as_secs_f64(),
         lock_time_s: cfg.lock_time_s,
-        doppler: match &cfg.doppler {
-            DopplerInput::Series { series, start_s } => {
-                format!("{} from {} s", series.source, start_s)
-            }
-            DopplerInput::Analytic { amplitude_hz, .. } if *amplitude_hz == 0.0 => {
-                "none (zero)".into()
-            }
-            DopplerInput::Analytic { .. } => "analytic sine".into(),
-        },
+        doppler,
+        decimator_delay_s: manifest.decimator_delay_s,
+        dir: dir.to_path_buf(),
+        t,
         channels: chans
             .iter()
             .map(|&c| crate::sim::sink::CHANNELS[c])
             .collect(),
-        data: rec.data,
+        data,
     })
+}
+
+/// Reads `t` and the channels `chans` from `dir/run.npz`.
+fn read_npz(dir: &Path, chans: &[usize]) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    let p = dir.join("run.npz");
+    let f = std::fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
+    let bad = |e: ndarray_npy::ReadNpzError| Error::failed(format!("{}: {e}", p.display()));
+    let mut z = ndarray_npy::NpzReader::new(f).map_err(bad)?;
+    let mut get = |n: &str| -> Result<Vec<f64>> {
+        let a: ndarray::Array1<f64> = z.by_name(n).map_err(bad)?;
+        Ok(a.to_vec())
+    };
+    let t = get("t")?;
+    let data = chans
+        .iter()
+        .map(|&c| get(crate::sim::sink::CHANNELS[c]))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((t, data))
 }
 
 /// Every simulation of the reproduction.
@@ -294,6 +255,8 @@ pub struct SimResults {
     pub lock_ensemble: Vec<(f64, f64)>,
     /// Whether the runs had the shipped Doppler.
     pub with_doppler: bool,
+    /// The two models' discrete closed loops compared below 10 Hz.
+    pub model_agreement: ModelAgreement,
     /// Wall-clock time of all simulations (s).
     pub wall_s: f64,
 }
@@ -319,18 +282,19 @@ pub fn lock_transient(r: &RunResult) -> f64 {
     m.iter()
         .zip(f)
         .enumerate()
-        .filter(|(i, _)| r.time(*i) >= r.lock_time_s)
+        .filter(|(i, _)| r.time(*i) >= r.lock_time_s.max(r.valid_from_s()))
         .map(|(_, (a, b))| (a - b).abs())
         .fold(0.0, f64::max)
 }
 
-/// Runs every simulation (in parallel with rayon). `doppler`: the shipped day's one-way
+/// Runs every simulation (in parallel with rayon), each into `out/runs/<name>/`. `doppler`: the shipped day's one-way
 /// Doppler after the paper's chain, or `None` (runs without Doppler; Doppler-dependent
 /// results are then not available).
 pub fn run_all(
     design: &Design,
     table2: &Design,
     plan: RunPlan,
+    out: &Path,
     doppler: Option<DopplerSeries>,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SimResults> {
@@ -356,8 +320,9 @@ pub fn run_all(
     // lock transient, so its growth rate can be compared with the poles.
     let t2 = sim_config(table2, Model::Econ, plan.table2_s, plan.seed)?;
     let name = |base: &str, s: f64| format!("{base}-{}", fmt_duration(s));
-    let job = |n: String, c: &SimConfig, rate: Option<f64>| {
-        let r = run_recorded(&n, c, &SAVED, rate);
+    let runs = out.join("runs");
+    let job = |n: String, d: &Design, c: &SimConfig, rate: Option<f64>| {
+        let r = run_recorded(&n, d, c, &runs.join(&n), &SAVED, rate);
         progress(&format!("finished {n}"));
         r
     };
@@ -365,17 +330,17 @@ pub fn run_all(
     let ((a, b), (c, (e, ens))) = rayon::join(
         || {
             rayon::join(
-                || job(name("hifi", plan.hifi_fast_s), &hf, None),
-                || job(name("hifi", plan.hifi_slow_s), &hs, rate),
+                || job(name("hifi", plan.hifi_fast_s), design, &hf, None),
+                || job(name("hifi", plan.hifi_slow_s), design, &hs, rate),
             )
         },
         || {
             rayon::join(
-                || job(name("econ", plan.econ_s), &ec, rate),
+                || job(name("econ", plan.econ_s), design, &ec, rate),
                 || {
                     rayon::join(
-                        || job("table2-econ".into(), &t2, rate),
-                        || lock_ensemble(design, d, &plan),
+                        || job("table2-econ".into(), table2, &t2, rate),
+                        || lock_ensemble(design, d, &plan, &runs.join("lock-ensemble")),
                     )
                 },
             )
@@ -393,7 +358,55 @@ pub fn run_all(
         table2: e?,
         lock_ensemble: ens,
         with_doppler: dop.is_some(),
+        model_agreement: model_agreement(design, plan.seed)?,
         wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// How far apart the economized and high-fidelity models' master loops are: their
+/// discrete closed loops `1/(1+L)` (as the simulations realise them) on a log grid from
+/// `f_lo_hz` to `f_hi_hz`.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct ModelAgreement {
+    /// Lowest frequency compared (Hz).
+    pub f_lo_hz: f64,
+    /// Highest frequency compared (Hz).
+    pub f_hi_hz: f64,
+    /// Frequencies on the grid.
+    pub points: usize,
+    /// Largest `|20 log10(|S_econ| / |S_hifi|)|` (dB) and where (Hz).
+    pub max_db: (f64, f64),
+    /// Largest `|arg(S_econ / S_hifi)|` (degrees) and where (Hz).
+    pub max_deg: (f64, f64),
+}
+
+/// Compares the two models' discrete closed loops of `design` from 1 mHz to 10 Hz.
+pub fn model_agreement(design: &Design, seed: u64) -> Result<ModelAgreement> {
+    let (f_lo_hz, f_hi_hz) = (1e-3, 10.0);
+    let grid = crate::response::grid::logspace(f_lo_hz, f_hi_hz, 100);
+    let points = grid.len();
+    let hifi = Simulation::new(&sim_config(design, Model::Hifi, 1.0, seed)?)?;
+    let econ = Simulation::new(&sim_config(design, Model::Econ, 1.0, seed)?)?;
+    let (lh, le) = (hifi.discrete_loop(), econ.discrete_loop());
+    let mut max_db = (0.0f64, f64::NAN);
+    let mut max_deg = (0.0f64, f64::NAN);
+    for f in grid {
+        let r = le.closed_loop(f) / lh.closed_loop(f);
+        let db = 20.0 * r.norm().log10();
+        let deg = r.arg().to_degrees();
+        if db.abs() > max_db.0 {
+            max_db = (db.abs(), f);
+        }
+        if deg.abs() > max_deg.0 {
+            max_deg = (deg.abs(), f);
+        }
+    }
+    Ok(ModelAgreement {
+        f_lo_hz,
+        f_hi_hz,
+        points,
+        max_db,
+        max_deg,
     })
 }
 
@@ -416,6 +429,7 @@ fn lock_ensemble(
     design: &Design,
     dop: Option<&Arc<DopplerSeries>>,
     plan: &RunPlan,
+    dir: &Path,
 ) -> Result<Vec<(f64, f64)>> {
     use rayon::prelude::*;
     let Some(series) = dop else {
@@ -434,7 +448,15 @@ fn lock_ensemble(
                 Some(series),
                 start,
             );
-            let r = run_recorded("lock", &c, &[ch::MASTER, ch::MASTER_FREE], Some(100.0))?;
+            let name = format!("lock-at-{start:.0}s");
+            let r = run_recorded(
+                &name,
+                design,
+                &c,
+                &dir.join(&name),
+                &[ch::MASTER, ch::MASTER_FREE],
+                Some(100.0),
+            )?;
             Ok((start, lock_transient(&r)))
         })
         .collect()
@@ -483,23 +505,6 @@ fn asd(x: &[f64], fs: f64, nperseg: usize) -> Result<Spectrum> {
     Ok(sp)
 }
 
-/// Divides out the block average's response `|sin(pi f K / fs) / (K sin(pi f / fs))|^2`
-/// (`K` samples at the simulation rate `fs` per saved sample), which is exact for the saved
-/// series up to aliasing.
-fn unbox(mut sp: Spectrum, r: &RunResult) -> Spectrum {
-    let k = (r.fs / r.saved_rate_hz).round();
-    if k > 1.0 {
-        for (p, f) in sp.psd.iter_mut().zip(&sp.f) {
-            let x = std::f64::consts::PI * f / r.fs;
-            if x > 0.0 {
-                let h = (x * k).sin() / (k * x.sin());
-                *p /= h * h;
-            }
-        }
-    }
-    sp
-}
-
 /// The largest power of two not above `n`.
 fn pow2_below(n: usize) -> usize {
     let mut p = 16usize;
@@ -531,12 +536,12 @@ pub struct Spectra {
     pub settings: String,
 }
 
-/// The part of a saved series after `skip_s`.
+/// The part of a saved series after `skip_s` (and never before the decimator's start-up
+/// transient has passed).
 fn after(r: &RunResult, ch: &str, skip_s: f64) -> Vec<f64> {
     let x = r.channel(ch).unwrap_or(&[]);
-    let i0 = (0..x.len())
-        .find(|&i| r.time(i) >= skip_s)
-        .unwrap_or(x.len());
+    let from = skip_s.max(r.valid_from_s());
+    let i0 = (0..x.len()).find(|&i| r.time(i) >= from).unwrap_or(x.len());
     x[i0..].to_vec()
 }
 
@@ -548,8 +553,8 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let ls = after(slow, "master", skip);
     let fs_ = after(slow, "master_free", skip);
     let seg_slow = pow2_below(ls.len() / 4);
-    let a_l = unbox(asd(&ls, slow.saved_rate_hz, seg_slow)?, slow);
-    let a_f = unbox(asd(&fs_, slow.saved_rate_hz, seg_slow)?, slow);
+    let a_l = asd(&ls, slow.saved_rate_hz, seg_slow)?;
+    let a_f = asd(&fs_, slow.saved_rate_hz, seg_slow)?;
     let fast = &s.hifi_fast;
     let skip_f = 0.2 * fast.simulated_s();
     let lf = after(fast, "master", skip_f);
@@ -559,12 +564,12 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let b_f = asd(&ff, fast.saved_rate_hz, seg_fast)?;
     // Stitch where the fast run has at least 8 bins of resolution (its lowest bins still hold
     // the lock transient's leakage), at or above 1 Hz, and below
-    // the slow run's Nyquist/2 (where its boxcar decimation starts to roll off).
+    // the slow run's decimator passband edge (0.4 of its saved rate, flat there within
+    // 0.01 dB; above it the anti-alias filter rolls off). A short (quick) fast run may
+    // then leave a gap between the two.
     let res_fast = fast.saved_rate_hz / seg_fast as f64;
-    // Above 0.4 x its Nyquist frequency the slow run's boxcar decimation rolls off; a short
-    // (quick) fast run may then leave a gap between the two.
     let stitch = (8.0 * res_fast).max(1.0);
-    let slow_top = stitch.min(0.8 * 0.5 * slow.saved_rate_hz);
+    let slow_top = stitch.min(0.4 * slow.saved_rate_hz);
     let mut f = Vec::new();
     let mut locked = Vec::new();
     let mut free = Vec::new();
@@ -588,7 +593,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let e = &s.econ;
     let le = after(e, "master", 0.2 * e.simulated_s());
     let seg_e = pow2_below(le.len() / 8);
-    let c = unbox(asd(&le, e.saved_rate_hz, seg_e)?, e);
+    let c = asd(&le, e.saved_rate_hz, seg_e)?;
     Ok(Spectra {
         stitch_hz: stitch,
         f,
@@ -598,7 +603,8 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
         econ_f: c.f[1..].to_vec(),
         econ_locked: c.psd[1..].iter().map(|p| p.sqrt()).collect(),
         settings: format!(
-            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend, block-average response divided out; first 20 % of each run skipped; {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
+            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend; slow series decimated by the anti-alias filter of `armlock simulate` (flat to 0.4 of the saved rate), so no response is divided out; first 20 % of each run skipped (longer than the decimator start-up of {} s); {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
+            fmt_num(slow.valid_from_s()),
             fmt_num(slow.simulated_s()),
             fmt_num(slow.saved_rate_hz),
             seg_slow,
@@ -732,8 +738,15 @@ pub fn asd_figure(
 pub fn pulling_figure(s: &SimResults) -> Result<Figure> {
     let r = &s.econ;
     let n = r.data[0].len();
-    let t: Vec<f64> = (0..n).map(|i| r.time(i)).collect();
-    let mhz = |x: &[f64]| x.iter().map(|v| v * 1e-6).collect::<Vec<_>>();
+    // Without the decimator's start-up transient.
+    let i0 = r.t.partition_point(|&t| t < r.valid_from_s()).min(n);
+    let t: Vec<f64> = (i0..n).map(|i| r.time(i)).collect();
+    let mhz = |x: &[f64]| {
+        x[i0.min(x.len())..]
+            .iter()
+            .map(|v| v * 1e-6)
+            .collect::<Vec<_>>()
+    };
     let m = mhz(r.channel("master").unwrap_or(&[]));
     let f = mhz(r.channel("master_free").unwrap_or(&[]));
     let d = mhz(r.channel("doppler").unwrap_or(&[]));
@@ -782,14 +795,15 @@ pub struct Growth {
 
 fn envelope(r: &RunResult, window_s: f64) -> (Vec<f64>, Vec<f64>) {
     let m = r.channel("master").unwrap_or(&[]);
+    let i0 = r.t.partition_point(|&t| t < r.valid_from_s());
     let w = ((window_s * r.saved_rate_hz).round() as usize).max(1);
     let mut t = Vec::new();
     let mut e = Vec::new();
-    for (k, c) in m.chunks(w).enumerate() {
+    for (k, c) in m[i0.min(m.len())..].chunks(w).enumerate() {
         if c.len() < w {
             break;
         }
-        t.push(r.time(k * w + w / 2));
+        t.push(r.time(i0 + k * w + w / 2));
         e.push(c.iter().fold(0.0f64, |a, v| a.max(v.abs())));
     }
     (t, e)
@@ -842,7 +856,10 @@ pub fn table2_growth(s: &SimResults, fr: &FreqResults) -> Growth {
 pub fn table2_figure(s: &SimResults, fr: &FreqResults, g: &Growth) -> Result<Figure> {
     let r = &s.table2;
     let m = r.channel("master").unwrap_or(&[]);
-    let t: Vec<f64> = (0..m.len()).map(|i| r.time(i)).collect();
+    // Without the decimator's start-up transient.
+    let i0 = r.t.partition_point(|&t| t < r.valid_from_s()).min(m.len());
+    let m = &m[i0..];
+    let t: Vec<f64> = (i0..i0 + m.len()).map(|i| r.time(i)).collect();
     let a: Vec<f64> = m.iter().map(|v| v.abs()).collect();
     let (te, e) = envelope(
         r,
@@ -1159,12 +1176,31 @@ pub fn claims(s: &SimResults, n: &SimNumbers) -> Vec<Claim> {
         ),
     });
     let (r, nb) = n.econ_over_hifi;
+    let ma = s.model_agreement;
     out.push(Claim {
         quantity: "economized vs high-fidelity model below 10 Hz".into(),
-        paper: "the models agree".into(),
-        ours: format!("locked ASD ratio econ/hifi {} ({} dB) over {} bins in 0.1-3 Hz", fmt_num(r), fmt_num(20.0 * r.log10()), nb),
-        verdict: if (20.0 * r.log10()).abs() < 1.5 { Verdict::Agrees } else { Verdict::Differs },
-        note: "MODEL.md: dropping stage 3 changes the loop by up to about 0.7 dB below 10 Hz (tolerance 1.5 dB for the estimates' scatter); but the economized model has no repeater, so it lacks the repeater residual that dominates the high-fidelity locked noise near 1-3 Hz (noise budget): there it sits on the gain limit, below the high-fidelity model".into(),
+        paper: "the models agree (MODEL.md: to about 0.7 dB and 14 deg)".into(),
+        ours: format!(
+            "discrete closed loops |1/(1+L)| differ by at most {} dB (at {} Hz) and {} deg (at {} Hz), {}-{} Hz",
+            fmt_num(ma.max_db.0),
+            fmt_num(ma.max_db.1),
+            fmt_num(ma.max_deg.0),
+            fmt_num(ma.max_deg.1),
+            fmt_num(ma.f_lo_hz),
+            fmt_num(ma.f_hi_hz)
+        ),
+        verdict: if ma.max_db.0 <= 0.7 * 1.5 && ma.max_deg.0 <= 14.0 * 1.5 {
+            Verdict::Agrees
+        } else {
+            Verdict::Differs
+        },
+        note: format!(
+            "the loops as simulated (discrete sections, whole-sample delays), {} log-spaced points; MODEL.md: dropping stage 3 changes the loop by up to about 0.7 dB and 14 deg below 10 Hz (agreement: within 1.5x of that). In the time domain, with all sources on, the locked ASD ratio econ/hifi is {} ({} dB) over {} bins in 0.1-3 Hz: not the models' agreement, because the economized model has no repeater and so lacks the repeater residual that dominates the high-fidelity locked noise near 1-3 Hz (noise budget); there it sits on the gain limit, below the high-fidelity model",
+            ma.points,
+            fmt_num(r),
+            fmt_num(20.0 * r.log10()),
+            nb
+        ),
     });
     out.push(Claim {
         quantity: "simulation speed".into(),
@@ -1239,18 +1275,5 @@ mod tests {
             .collect();
         let p = measured_period(&x, dt).unwrap();
         assert!((p - 5400.0).abs() < 0.01 * 5400.0, "{p}");
-    }
-
-    #[test]
-    fn recorder_block_averages() {
-        let mut r = Recorder::new(&[0, 1], 4, 8);
-        for i in 0..9 {
-            let mut f = [0.0; crate::sim::sink::NCHAN];
-            f[0] = i as f64;
-            f[1] = 1.0;
-            r.push(&f).unwrap();
-        }
-        assert_eq!(r.data[0], vec![1.5, 5.5]);
-        assert_eq!(r.data[1], vec![1.0, 1.0]);
     }
 }
