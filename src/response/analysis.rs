@@ -137,36 +137,49 @@ pub struct PsdPulling {
 /// loops, and from Welch PSDs of the round-trip Doppler with segments of 2^16 to 2^19
 /// samples (those that fit at least twice), by [`crate::link::doppler::doppler_asd`].
 pub fn pulling_report(d: &Design, day: &DopplerSeries) -> crate::Result<PullingReport> {
+    use rayon::prelude::*;
     let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
     let lp = delayed_loop(d);
     let econ = econ_loop(d);
-    let mut psd = Vec::new();
-    for k in 16..=19 {
-        let nperseg = 1usize << k;
-        if 2 * nperseg > x.len() {
-            break;
-        }
-        let (f, asd) = crate::link::doppler::doppler_asd(&x, day.dt, Some(nperseg))?;
-        let p: Vec<f64> = asd.iter().map(|a| a * a).collect();
-        psd.push(PsdPulling {
-            nperseg,
-            resolution_hz: 1.0 / (nperseg as f64 * day.dt),
-            settings: format!(
-                "Welch, Hann, 50 % overlap, mean removed, {nperseg} samples per segment, \
-                 prewhitened above 1 mHz"
-            ),
-            delayed_hz: pulling_from_psd(&lp, &f, &p),
-        });
-    }
+    // Each estimate is independent (a day-long FFT or a Welch PSD): run them side by side.
+    let psd = (16..=19)
+        .map(|k| 1usize << k)
+        .filter(|n| 2 * n <= x.len())
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|nperseg| -> crate::Result<PsdPulling> {
+            let (f, asd) = crate::link::doppler::doppler_asd(&x, day.dt, Some(nperseg))?;
+            let p: Vec<f64> = asd.iter().map(|a| a * a).collect();
+            Ok(PsdPulling {
+                nperseg,
+                resolution_hz: 1.0 / (nperseg as f64 * day.dt),
+                settings: format!(
+                    "Welch, Hann, 50 % overlap, mean removed, {nperseg} samples per segment, \
+                     prewhitened above 1 mHz"
+                ),
+                delayed_hz: pulling_from_psd(&lp, &f, &p),
+            })
+        })
+        .collect::<crate::Result<Vec<_>>>()?;
+    let ((delayed_hz, delayed_with_wraparound_hz), econ_hz) = rayon::join(
+        || {
+            rayon::join(
+                || pulling_from_series_detrended(&lp, day.dt, &x),
+                || pulling_from_series(&lp, day.dt, &x),
+            )
+        },
+        || {
+            econ.as_ref()
+                .map(|le| pulling_from_series_detrended(le, day.dt, &x))
+        },
+    );
     Ok(PullingReport {
         source: day.source.clone(),
         duration_s: day.duration(),
         dt_s: day.dt,
-        delayed_hz: pulling_from_series_detrended(&lp, day.dt, &x),
-        delayed_with_wraparound_hz: pulling_from_series(&lp, day.dt, &x),
-        econ_hz: econ
-            .as_ref()
-            .map(|le| pulling_from_series_detrended(le, day.dt, &x)),
+        delayed_hz,
+        delayed_with_wraparound_hz,
+        econ_hz,
         method: "Parseval over the real FFT of the round-trip Doppler (2 x one-way), exact \
                  G/(1+L) per bin, mean and the line through the end samples removed \
                  (delayed_with_wraparound_hz keeps the line: the periodic extension's step)"
@@ -183,10 +196,14 @@ pub fn add_doppler(
     day: &DopplerSeries,
     settings: &MarginSettings,
 ) -> crate::Result<()> {
-    a.doppler_pulling = Some(pulling_report(d, day)?);
     let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
+    let (report, asd) = rayon::join(
+        || pulling_report(d, day),
+        || crate::link::doppler::doppler_asd(&x, day.dt, None),
+    );
+    a.doppler_pulling = Some(report?);
     let mut inputs = budget_inputs(d);
-    inputs.doppler = Some(crate::link::doppler::doppler_asd(&x, day.dt, None)?);
+    inputs.doppler = Some(asd?);
     let lp = delayed_loop(d);
     let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
     a.budget = noise_budget(&lp, &inputs, &grid);
