@@ -89,7 +89,7 @@ pub struct DesignAnalysis {
     pub budget: NoiseBudget,
     /// The budget's dominant source near 1, 2 and 3 Hz: (f, source, ASD).
     pub budget_dominant: Vec<(f64, String, f64)>,
-    /// Doppler pulling estimates, when asked for (filled by the caller, e.g. `analyze --pulling`).
+    /// Doppler pulling estimates, filled by [`add_doppler`] (`analyze` does by default).
     pub doppler_pulling: Option<PullingReport>,
     /// Settings used.
     pub settings: MarginSettings,
