@@ -594,21 +594,24 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let le = after(e, "master", 0.2 * e.simulated_s());
     let seg_e = pow2_below(le.len() / 8);
     let c = asd(&le, e.saved_rate_hz, seg_e)?;
+    // Only the decimator's passband (0.4 of the saved rate) is shown: above it the
+    // anti-alias filter's roll-off, not the laser, shapes the spectrum.
+    let econ_n = c.f.partition_point(|&f| f < 0.4 * e.saved_rate_hz).max(1);
     Ok(Spectra {
         stitch_hz: stitch,
         f,
         locked,
         free,
         eff_averages: eff,
-        econ_f: c.f[1..].to_vec(),
-        econ_locked: c.psd[1..].iter().map(|p| p.sqrt()).collect(),
+        econ_f: c.f[1..econ_n].to_vec(),
+        econ_locked: c.psd[1..econ_n].iter().map(|p| p.sqrt()).collect(),
         settings: format!(
-            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend; slow series decimated by the anti-alias filter of `armlock simulate` (flat to 0.4 of the saved rate), so no response is divided out; first 20 % of each run skipped (longer than the decimator start-up of {} s); {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz",
+            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend; slow series decimated by the anti-alias filter of `armlock simulate` (flat to 0.4 of the saved rate), so no response is divided out; first 20 % of each run skipped (longer than the decimator start-up of {} s); {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz, shown up to 0.4 of that rate",
             fmt_num(slow.valid_from_s()),
             fmt_num(slow.simulated_s()),
             fmt_num(slow.saved_rate_hz),
             seg_slow,
-            fmt_num(stitch),
+            fmt_num(slow_top),
             fmt_num(fast.simulated_s()),
             fmt_num(fast.saved_rate_hz),
             seg_fast,
