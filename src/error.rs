@@ -14,12 +14,12 @@ pub enum Error {
     #[error("{origin}: {message}")]
     Input { origin: String, message: String },
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {err}", path.display())]
     Io {
         path: PathBuf,
-        // Not `#[source]`: the message already carries it, and anyhow's `{:#}` would print
-        // it twice.
-        source: std::io::Error,
+        // Not named `source` (thiserror would make it the error's source): the message
+        // already carries it, and anyhow's `{:#}` would print it twice.
+        err: std::io::Error,
     },
     /// A computation or run that started and could not finish (e.g. a loop that diverged).
     #[error("{0}")]
@@ -39,7 +39,7 @@ impl Error {
     pub fn io(path: impl AsRef<Path>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.as_ref().to_path_buf(),
-            source,
+            err: source,
         }
     }
 

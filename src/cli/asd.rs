@@ -233,7 +233,7 @@ fn read_traces(file: &Path, channels: &[String], rate: Option<f64>) -> Result<Ve
     if !file.is_file() {
         return Err(Error::io(
             file,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file (or not a file)"),
         ));
     }
     let ext = file

@@ -78,6 +78,11 @@ pub struct NoiseSpec {
 }
 
 impl NoiseSpec {
+    /// The noise source at sample rate `fs`.
+    pub fn at_rate(&self, fs: f64) -> Result<crate::noise::PowerLawNoise> {
+        crate::noise::PowerLawNoise::new(self.asd_at_1hz, self.exponent, fs)
+    }
+
     /// Free-running laser frequency noise: 40 kHz/sqrt(Hz) at 1 Hz, falling as 1/f.
     pub const LASER: NoiseSpec = NoiseSpec {
         asd_at_1hz: 40e3,

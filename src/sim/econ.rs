@@ -39,19 +39,15 @@ pub struct EconState {
 
 impl Econ {
     pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
-        // Plain bilinear: 3-4x closer to the continuous loop up to the upper UGF than
-        // prewarping every corner (notes/closing-filter.md; see `discrete_loop` tests).
+        // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
+        // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
         let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
         let arm = System::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
         let (gm, arm) = (Block::new(gm), Block::new(arm));
         let (dg, dt) = (gm.d, arm.d);
         Ok(Econ {
-            laser: PowerLawNoise::new(
-                cfg.laser_noise.asd_at_1hz,
-                cfg.laser_noise.exponent,
-                cfg.fs,
-            )?,
-            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs)?,
+            laser: cfg.laser_noise.at_rate(cfg.fs)?,
+            shot: cfg.shot_noise.at_rate(cfg.fs)?,
             on: cfg.sources,
             dg,
             inv: 1.0 / (1.0 + dg * dt),

@@ -65,8 +65,8 @@ pub struct HifiState {
 
 impl Hifi {
     pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
-        // Plain bilinear: 3-4x closer to the continuous loop up to the upper UGF than
-        // prewarping every corner (notes/closing-filter.md; see `discrete_loop` tests).
+        // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
+        // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
         let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
         // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (MODEL.md 4).
         let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
@@ -76,12 +76,8 @@ impl Hifi {
         Ok(Hifi {
             delay: cfg.delay_samples()?,
             fs: cfg.fs,
-            laser: PowerLawNoise::new(
-                cfg.laser_noise.asd_at_1hz,
-                cfg.laser_noise.exponent,
-                cfg.fs,
-            )?,
-            shot: PowerLawNoise::new(cfg.shot_noise.asd_at_1hz, cfg.shot_noise.exponent, cfg.fs)?,
+            laser: cfg.laser_noise.at_rate(cfg.fs)?,
+            shot: cfg.shot_noise.at_rate(cfg.fs)?,
             on: cfg.sources,
             da,
             dgm,
