@@ -90,12 +90,7 @@ fn master_controller_free_output_and_step(b: Bencher) {
 fn decimator_8ch_100k_to_10(b: Bencher) {
     let dec = Decimator::new(100e3, 10.0).unwrap();
     let mut st = dec.state(8);
-    let frames: Vec<[f64; 8]> = (0..BLOCK)
-        .map(|i| {
-            let x = i as f64;
-            [x, x.sin(), x.cos(), 1.0, -x, 0.5 * x, (0.1 * x).sin(), 2.0]
-        })
-        .collect();
+    let frames = frames();
     b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
         let mut acc = 0.0;
         for f in &frames {
@@ -112,18 +107,49 @@ fn decimator_8ch_100k_to_10(b: Bencher) {
 fn decimator_8ch_4k_to_10(b: Bencher) {
     let dec = Decimator::new(4e3, 10.0).unwrap();
     let mut st = dec.state(8);
-    let frames: Vec<[f64; 8]> = (0..BLOCK)
-        .map(|i| {
-            let x = i as f64;
-            [x, x.sin(), x.cos(), 1.0, -x, 0.5 * x, (0.1 * x).sin(), 2.0]
-        })
-        .collect();
+    let frames = frames();
     b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
         let mut acc = 0.0;
         for f in &frames {
             if let Some(y) = dec.push(&mut st, f) {
                 acc += y[0];
             }
+        }
+        black_box(acc)
+    });
+}
+
+/// 8 channels 4 kHz -> 10 Hz through `push_block8` in blocks of 400 frames (what the
+/// simulation's writer does).
+#[divan::bench]
+fn decimator_8ch_4k_to_10_blocks(b: Bencher) {
+    block_bench(b, 4e3, 400);
+}
+
+/// 8 channels 100 kHz -> 10 Hz through `push_block8` in blocks of 500 frames.
+#[divan::bench]
+fn decimator_8ch_100k_to_10_blocks(b: Bencher) {
+    block_bench(b, 100e3, 500);
+}
+
+/// `BLOCK` frames of eight different channels.
+fn frames() -> Vec<[f64; 8]> {
+    (0..BLOCK)
+        .map(|i| {
+            let x = i as f64;
+            [x, x.sin(), x.cos(), 1.0, -x, 0.5 * x, (0.1 * x).sin(), 2.0]
+        })
+        .collect()
+}
+
+fn block_bench(b: Bencher, fs_in: f64, block: usize) {
+    let dec = Decimator::new(fs_in, 10.0).unwrap();
+    let mut st = dec.state(8);
+    let frames = frames();
+    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
+        let mut acc = 0.0;
+        for c in frames.chunks(block) {
+            dec.push_block8(&mut st, c, |_, y| acc += y[0]);
         }
         black_box(acc)
     });

@@ -55,7 +55,7 @@ pub fn stream_rng(seed: u64, stream: u64) -> Xoshiro256PlusPlus {
 }
 
 /// A standard normal draw (Ziggurat, `rand_distr::StandardNormal`).
-#[inline]
+#[inline(always)]
 pub fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
     StandardNormal.sample(rng)
 }
@@ -138,7 +138,7 @@ impl PowerLawNoise {
     }
 
     /// The next sample (one Gaussian draw).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, st: &mut PowerLawNoiseState) -> f64 {
         let w = self.sigma * gaussian(&mut st.rng);
         match self.exponent {

@@ -266,3 +266,69 @@ fn ratio_one_passes_through_and_bad_rates_are_rejected() {
         assert!(e.to_string().contains("decimator"), "{e}");
     }
 }
+
+/// The block path (`push_block8`, first stage held in registers, AVX2/AVX-512 where the CPU
+/// has them) gives the same outputs, bit for bit and at the same inputs, as pushing each
+/// channel alone through the generic one-channel path.
+#[test]
+fn block_path_equals_channel_by_channel_pushes_bit_for_bit() {
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    for (fs_in, fs_out) in [
+        (4e3, 10.0),
+        (100e3, 10.0),
+        (4e3, 1e3),
+        (1e3, 10.0),
+        (60.0, 10.0),
+    ] {
+        let dec = Decimator::new(fs_in, fs_out).unwrap();
+        let n = 3 * dec.ratio() + 4321;
+        let frames: Vec<[f64; 8]> = (0..n)
+            .map(|_| std::array::from_fn(|_| (next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5))
+            .collect();
+        // Reference: each channel alone (generic path, 1 channel).
+        let mut want: Vec<(usize, [f64; 8])> = vec![];
+        let mut sts: Vec<_> = (0..8).map(|_| dec.state(1)).collect();
+        for (i, f) in frames.iter().enumerate() {
+            let mut y = [0.0; 8];
+            let mut got = 0;
+            for c in 0..8 {
+                if let Some(v) = dec.push(&mut sts[c], &[f[c]]) {
+                    y[c] = v[0];
+                    got += 1;
+                }
+            }
+            assert!(got == 0 || got == 8);
+            if got == 8 {
+                want.push((i, y));
+            }
+        }
+        // Blocks of irregular lengths.
+        let mut st = dec.state(8);
+        let mut have: Vec<(usize, [f64; 8])> = vec![];
+        let mut i0 = 0;
+        while i0 < n {
+            let len = (1 + (next() % 700) as usize).min(n - i0);
+            dec.push_block8(&mut st, &frames[i0..i0 + len], |i, y| {
+                have.push((i0 + i, y.try_into().unwrap()));
+            });
+            i0 += len;
+        }
+        assert_eq!(have.len(), want.len(), "{fs_in} -> {fs_out}");
+        for (h, w) in have.iter().zip(&want) {
+            assert_eq!(h.0, w.0, "{fs_in} -> {fs_out}");
+            for c in 0..8 {
+                assert_eq!(
+                    h.1[c].to_bits(),
+                    w.1[c].to_bits(),
+                    "{fs_in} -> {fs_out} ch {c}"
+                );
+            }
+        }
+    }
+}

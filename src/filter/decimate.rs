@@ -66,8 +66,11 @@ impl Stage {
 
 #[derive(Debug, Clone)]
 struct StageState {
-    /// `m` rows of `channels` accumulators.
+    /// `m` rows of `channels` accumulators, a ring: logical row `j` (the output `j` blocks
+    /// ahead) is physical row `(head + j) % m`.
     acc: Vec<f64>,
+    /// Physical index of logical row 0.
+    head: usize,
     /// Output frame of this stage.
     out: Vec<f64>,
     /// Input phase within the current block (0..r).
@@ -79,13 +82,20 @@ impl Stage {
     ///
     /// Row `j` of the accumulators holds the output `j` blocks ahead, so an input is a rank-1
     /// update of all rows with this phase's coefficients; at the end of a block row 0 is
-    /// emitted and the rows shift down by one (once per `r` inputs).
+    /// emitted and zeroed and becomes the last row (once per `r` inputs; no copying).
     #[inline]
     fn push(&self, st: &mut StageState, x: &[f64]) -> bool {
         let c = st.out.len();
         let m = self.m;
         let coef = &self.coef[st.p * m..st.p * m + m];
-        for (acc, &h) in st.acc.chunks_exact_mut(c).zip(coef) {
+        // Logical rows 0..m-head live at physical head..m, the rest at 0..head.
+        let (lo, hi) = st.acc.split_at_mut(st.head * c);
+        let (ca, cb) = coef.split_at(m - st.head);
+        for (acc, &h) in hi
+            .chunks_exact_mut(c)
+            .zip(ca)
+            .chain(lo.chunks_exact_mut(c).zip(cb))
+        {
             for (a, &v) in acc.iter_mut().zip(x) {
                 *a += h * v;
             }
@@ -101,7 +111,9 @@ impl Stage {
         let m = self.m;
         let coef = &self.coef[st.p * m..st.p * m + m];
         let (rows, _) = st.acc.as_chunks_mut::<N>();
-        for (row, &h) in rows.iter_mut().zip(coef) {
+        let (lo, hi) = rows.split_at_mut(st.head);
+        let (ca, cb) = coef.split_at(m - st.head);
+        for (row, &h) in hi.iter_mut().zip(ca).chain(lo.iter_mut().zip(cb)) {
             for k in 0..N {
                 row[k] += h * x[k];
             }
@@ -109,7 +121,35 @@ impl Stage {
         self.end_input(st)
     }
 
-    /// Advances the phase; at the end of a block emits row 0 and shifts the rows down.
+    /// [`Stage::push_n`] for 8 channels with explicit AVX2 vectors (the compiler's own
+    /// vectorisation of it shuffles); same operations in the same order, same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn push8_avx2(&self, st: &mut StageState, x: &[f64; 8]) -> bool {
+        use std::arch::x86_64::*;
+        let m = self.m;
+        let coef = &self.coef[st.p * m..st.p * m + m];
+        let (rows, _) = st.acc.as_chunks_mut::<8>();
+        let (lo, hi) = rows.split_at_mut(st.head);
+        let (ca, cb) = coef.split_at(m - st.head);
+        // SAFETY: every pointer below addresses 8 elements of an `[f64; 8]`.
+        unsafe {
+            let x0 = _mm256_loadu_pd(x.as_ptr());
+            let x1 = _mm256_loadu_pd(x.as_ptr().add(4));
+            for (row, &h) in hi.iter_mut().zip(ca).chain(lo.iter_mut().zip(cb)) {
+                let h = _mm256_set1_pd(h);
+                let r = row.as_mut_ptr();
+                let a0 = _mm256_add_pd(_mm256_loadu_pd(r), _mm256_mul_pd(h, x0));
+                let a1 = _mm256_add_pd(_mm256_loadu_pd(r.add(4)), _mm256_mul_pd(h, x1));
+                _mm256_storeu_pd(r, a0);
+                _mm256_storeu_pd(r.add(4), a1);
+            }
+        }
+        self.end_input(st)
+    }
+
+    /// Advances the phase; at the end of a block emits logical row 0, zeroes it and makes
+    /// it the last row.
     #[inline(always)]
     fn end_input(&self, st: &mut StageState) -> bool {
         st.p += 1;
@@ -118,10 +158,13 @@ impl Stage {
         }
         let c = st.out.len();
         st.p = 0;
-        st.out.copy_from_slice(&st.acc[..c]);
-        st.acc.copy_within(c.., 0);
-        let n = st.acc.len();
-        st.acc[n - c..].fill(0.0);
+        let row = &mut st.acc[st.head * c..st.head * c + c];
+        st.out.copy_from_slice(row);
+        row.fill(0.0);
+        st.head += 1;
+        if st.head == self.m {
+            st.head = 0;
+        }
         true
     }
 }
@@ -383,6 +426,7 @@ impl Decimator {
                 .iter()
                 .map(|s| StageState {
                     acc: vec![0.0; s.m * channels],
+                    head: 0,
                     out: vec![0.0; channels],
                     p: 0,
                 })
@@ -446,6 +490,266 @@ impl Decimator {
         Some(&st.stages[n - 1].out)
     }
 
+    /// Pushes a block of 8-channel frames, calling `emit(i, y)` for every output frame `y`,
+    /// where `i` is the index in `frames` of the input that completed it. The same
+    /// results, bit for bit, as [`Decimator::push`] frame by frame, but faster: the frames
+    /// were written well before they are read (no store-to-load forwarding stall between
+    /// the producer's scalar stores and the vector loads here) and the per-frame dispatch
+    /// is hoisted out of the loop.
+    ///
+    /// # Panics
+    /// If the state's channel count is not 8 (a programming error).
+    pub fn push_block8(
+        &self,
+        st: &mut DecimatorState,
+        frames: &[[f64; 8]],
+        mut emit: impl FnMut(usize, &[f64]),
+    ) {
+        assert_eq!(
+            st.out.len(),
+            8,
+            "Decimator::push_block8: the state must have 8 channels"
+        );
+        if self.stages.is_empty() {
+            for (i, f) in frames.iter().enumerate() {
+                emit(i, f);
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: the CPU supports AVX2 (detected at run time in `new`).
+            return unsafe { self.block8_avx2(st, frames, &mut emit) };
+        }
+        self.block8(st, frames, &mut emit)
+    }
+
+    #[inline(always)]
+    fn block8(
+        &self,
+        st: &mut DecimatorState,
+        frames: &[[f64; 8]],
+        emit: &mut impl FnMut(usize, &[f64]),
+    ) {
+        match self.stages[0].m {
+            1 => self.block8_m::<1>(st, frames, emit),
+            2 => self.block8_m::<2>(st, frames, emit),
+            3 => self.block8_m::<3>(st, frames, emit),
+            4 => self.block8_m::<4>(st, frames, emit),
+            _ => {
+                for (i, f) in frames.iter().enumerate() {
+                    if let Some(y) = self.push8(st, f) {
+                        emit(i, y);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The block loop with the first stage's `M` accumulator rows held in registers for the
+    /// whole block (loaded and stored once): the same operations in the same order as
+    /// [`Stage::push_n`], so the same bits.
+    #[inline(always)]
+    fn block8_m<const M: usize>(
+        &self,
+        st: &mut DecimatorState,
+        frames: &[[f64; 8]],
+        emit: &mut impl FnMut(usize, &[f64]),
+    ) {
+        let s0 = &self.stages[0];
+        let Some((first, rest)) = st.stages.split_first_mut() else {
+            return;
+        };
+        let (coefs, _) = s0.coef.as_chunks::<M>();
+        let mut rows = [[0.0f64; 8]; M];
+        let (acc, _) = first.acc.as_chunks::<8>();
+        for (j, row) in rows.iter_mut().enumerate() {
+            *row = acc[(first.head + j) % M];
+        }
+        let mut p = first.p;
+        let mut i0 = 0;
+        while i0 < frames.len() {
+            // One run up to the end of the output period: no call inside, so the rows can
+            // stay in registers (a call clobbers every vector register).
+            let run = (s0.r - p).min(frames.len() - i0);
+            for (x, c) in frames[i0..i0 + run].iter().zip(&coefs[p..p + run]) {
+                for j in 0..M {
+                    for k in 0..8 {
+                        rows[j][k] += c[j] * x[k];
+                    }
+                }
+            }
+            p += run;
+            i0 += run;
+            if p == s0.r {
+                p = 0;
+                first.out.copy_from_slice(&rows[0]);
+                for j in 0..M - 1 {
+                    rows[j] = rows[j + 1];
+                }
+                rows[M - 1] = [0.0; 8];
+                if rest.is_empty() {
+                    emit(i0 - 1, &first.out);
+                } else {
+                    let Ok(o) = <&[f64; 8]>::try_from(first.out.as_slice()) else {
+                        return;
+                    };
+                    if let Some(y) = self.push_rest8(rest, o) {
+                        emit(i0 - 1, y);
+                    }
+                }
+            }
+        }
+        let (acc, _) = first.acc.as_chunks_mut::<8>();
+        for (a, row) in acc.iter_mut().zip(&rows) {
+            *a = *row;
+        }
+        first.head = 0;
+        first.p = p;
+    }
+
+    /// [`Decimator::push_rest8`] with [`Stage::push8_avx2`].
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn push_rest8_avx2<'a>(&self, states: &'a mut [StageState], x: &[f64; 8]) -> Option<&'a [f64]> {
+        let n = states.len();
+        if n == 0 || !self.stages[1].push8_avx2(&mut states[0], x) {
+            return None;
+        }
+        for i in 1..n {
+            let (a, b) = states.split_at_mut(i);
+            let x: &[f64; 8] = a[i - 1].out.as_slice().try_into().ok()?;
+            if !self.stages[i + 1].push8_avx2(&mut b[0], x) {
+                return None;
+            }
+        }
+        Some(&states[n - 1].out)
+    }
+
+    /// Stages `1..` of [`Decimator::push8`] for the first stage's output `x`; `states` are
+    /// those stages' states.
+    #[inline(always)]
+    fn push_rest8<'a>(&self, states: &'a mut [StageState], x: &[f64; 8]) -> Option<&'a [f64]> {
+        let n = states.len();
+        if n == 0 || !self.stages[1].push_n::<8>(&mut states[0], x) {
+            return None;
+        }
+        for i in 1..n {
+            let (a, b) = states.split_at_mut(i);
+            let x: &[f64; 8] = a[i - 1].out.as_slice().try_into().ok()?;
+            if !self.stages[i + 1].push_n::<8>(&mut b[0], x) {
+                return None;
+            }
+        }
+        Some(&states[n - 1].out)
+    }
+
+    /// [`Decimator::block8`] compiled for AVX2, the first stage's rows in `ymm` registers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn block8_avx2(
+        &self,
+        st: &mut DecimatorState,
+        frames: &[[f64; 8]],
+        emit: &mut impl FnMut(usize, &[f64]),
+    ) {
+        match self.stages[0].m {
+            1 => self.block8_m_avx2::<1>(st, frames, emit),
+            2 => self.block8_m_avx2::<2>(st, frames, emit),
+            3 => self.block8_m_avx2::<3>(st, frames, emit),
+            4 => self.block8_m_avx2::<4>(st, frames, emit),
+            _ => self.block8(st, frames, emit),
+        }
+    }
+
+    /// [`Decimator::block8_m`] with explicit AVX2 vectors (two per row): the compiler
+    /// otherwise keeps the rows on the stack. Same operations (multiply, then add; no FMA)
+    /// in the same order, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn block8_m_avx2<const M: usize>(
+        &self,
+        st: &mut DecimatorState,
+        frames: &[[f64; 8]],
+        emit: &mut impl FnMut(usize, &[f64]),
+    ) {
+        use std::arch::x86_64::*;
+        let s0 = &self.stages[0];
+        let Some((first, rest)) = st.stages.split_first_mut() else {
+            return;
+        };
+        let (coefs, _) = s0.coef.as_chunks::<M>();
+        let (acc, _) = first.acc.as_chunks::<8>();
+        if coefs.len() < s0.r || acc.len() < M || first.out.len() != 8 {
+            return self.block8_m::<M>(st, frames, emit);
+        }
+        let load = |a: &[f64; 8]| {
+            // SAFETY: `a` has 8 elements; unaligned loads.
+            unsafe {
+                [
+                    _mm256_loadu_pd(a.as_ptr()),
+                    _mm256_loadu_pd(a.as_ptr().add(4)),
+                ]
+            }
+        };
+        let mut rows = [[_mm256_setzero_pd(); 2]; M];
+        for (j, row) in rows.iter_mut().enumerate() {
+            *row = load(&acc[(first.head + j) % M]);
+        }
+        let mut p = first.p;
+        let mut i0 = 0;
+        while i0 < frames.len() {
+            // One run up to the end of the output period: no call inside, so the rows stay
+            // in registers (a call would clobber every ymm register).
+            let run = (s0.r - p).min(frames.len() - i0);
+            for (x, c) in frames[i0..i0 + run].iter().zip(&coefs[p..p + run]) {
+                let [x0, x1] = load(x);
+                for j in 0..M {
+                    let h = _mm256_set1_pd(c[j]);
+                    rows[j][0] = _mm256_add_pd(rows[j][0], _mm256_mul_pd(h, x0));
+                    rows[j][1] = _mm256_add_pd(rows[j][1], _mm256_mul_pd(h, x1));
+                }
+            }
+            p += run;
+            i0 += run;
+            let i = i0 - 1;
+            if p == s0.r {
+                p = 0;
+                let out = rows[0];
+                for j in 0..M - 1 {
+                    rows[j] = rows[j + 1];
+                }
+                rows[M - 1] = [_mm256_setzero_pd(); 2];
+                // SAFETY: `first.out` has 8 elements (checked above).
+                unsafe {
+                    _mm256_storeu_pd(first.out.as_mut_ptr(), out[0]);
+                    _mm256_storeu_pd(first.out.as_mut_ptr().add(4), out[1]);
+                }
+                if rest.is_empty() {
+                    emit(i, &first.out);
+                } else {
+                    let o: &[f64; 8] = match first.out.as_slice().try_into() {
+                        Ok(o) => o,
+                        Err(_) => return,
+                    };
+                    if let Some(y) = self.push_rest8_avx2(rest, o) {
+                        emit(i, y);
+                    }
+                }
+            }
+        }
+        let (acc, _) = first.acc.as_chunks_mut::<8>();
+        for (a, row) in acc.iter_mut().zip(&rows) {
+            // SAFETY: `a` has 8 elements.
+            unsafe {
+                _mm256_storeu_pd(a.as_mut_ptr(), row[0]);
+                _mm256_storeu_pd(a.as_mut_ptr().add(4), row[1]);
+            }
+        }
+        first.head = 0;
+        first.p = p;
+    }
+
     /// [`Decimator::push8`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
@@ -502,5 +806,53 @@ impl Decimator {
     /// The integer ratio `fs_in / fs_out`.
     pub fn ratio(&self) -> usize {
         self.ratio
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The portable block path (what a CPU without AVX2 runs) and the AVX2 one give the same
+    /// bits as frame-by-frame pushes (the integration tests cover the dispatching path only).
+    #[test]
+    fn portable_and_avx2_block_paths_agree_bit_for_bit() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (fs_in, fs_out) in [(4e3, 10.0), (100e3, 10.0), (60.0, 10.0)] {
+            let fast = Decimator::new(fs_in, fs_out).unwrap();
+            let mut slow = fast.clone();
+            slow.avx2 = false;
+            let frames: Vec<[f64; 8]> = (0..3 * fast.ratio() + 777)
+                .map(|_| std::array::from_fn(|_| next()))
+                .collect();
+            let mut outs: Vec<Vec<(usize, Vec<u64>)>> = vec![];
+            for (dec, block) in [(&slow, 1), (&slow, 37), (&fast, 37), (&fast, 400)] {
+                let mut st = dec.state(8);
+                let mut got = vec![];
+                for (b, chunk) in frames.chunks(block).enumerate() {
+                    dec.push_block8(&mut st, chunk, |i, y| {
+                        got.push((b * block + i, y.iter().map(|v| v.to_bits()).collect()));
+                    });
+                }
+                outs.push(got);
+            }
+            let mut st = slow.state(8);
+            let mut per_frame = vec![];
+            for (i, f) in frames.iter().enumerate() {
+                if let Some(y) = slow.push(&mut st, f) {
+                    per_frame.push((i, y.iter().map(|v| v.to_bits()).collect()));
+                }
+            }
+            assert!(!per_frame.is_empty());
+            for o in &outs {
+                assert_eq!(o, &per_frame, "{fs_in} -> {fs_out}");
+            }
+        }
     }
 }

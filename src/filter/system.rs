@@ -162,7 +162,7 @@ impl Node {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn cascade_step(g: f64, secs: &[Section], x: &mut [f64], u: f64) -> f64 {
     let mut y = g * u;
     let mut i = 0;
@@ -533,7 +533,7 @@ impl System {
     }
 
     /// One sample: returns `y[n] = d u[n] + free_output` and advances the state.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, st: &mut SystemState, u: f64) -> f64 {
         match &self.root {
             // The common case (one cascade) without the recursion.

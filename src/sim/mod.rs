@@ -111,6 +111,7 @@ pub(crate) trait Core {
 /// The sample loop shared by both models: blocks of [`Control::BLOCK`] samples (stop flag,
 /// progress and the Doppler recurrence's re-anchoring once per block), the open phase, the
 /// lock, the closed phase.
+#[inline(always)]
 fn drive<C: Core, S: FrameSink>(
     core: &C,
     cfg: &SimConfig,
