@@ -126,20 +126,39 @@ fn open_loop_sources_match_their_specification_over_four_decades() {
 
 /// Max deviation (dB) of the band-averaged locked/free PSD ratio from the discrete
 /// `|1/(1+L)|^2` over `lo..hi`.
+///
+/// `save_hz`: analyse the series after the anti-alias decimator at that rate (the same
+/// filter on both series, so it cancels in the ratio); `None`: at the model's rate.
 fn ratio_deviation(
     model: Model,
     duration_s: f64,
     seg_s: f64,
     lo: f64,
     hi: f64,
+    save_hz: Option<f64>,
 ) -> Vec<(f64, f64, f64)> {
     let mut cfg = preset("grace-fo", model, duration_s);
     cfg.sources = Sources::MASTER_LASER;
-    let (sim, d) = run(&cfg, &[ch::MASTER, ch::MASTER_FREE]);
+    let chans = [ch::MASTER, ch::MASTER_FREE];
+    let (sim, d, fs) = match save_hz {
+        None => {
+            let (sim, d) = run(&cfg, &chans);
+            (sim, d, cfg.fs)
+        }
+        Some(fs_out) => {
+            let sim = Simulation::new(&cfg).unwrap();
+            let mut k = KeepDecimated::new(&chans, cfg.fs, fs_out);
+            assert_eq!(
+                sim.run(cfg.seed, &mut k, Control::default()).unwrap(),
+                Outcome::Completed
+            );
+            (sim, k.keep.data, fs_out)
+        }
+    };
     let dl = sim.discrete_loop();
-    let nseg = (seg_s * cfg.fs) as usize;
-    let (f, pm, _) = welch(&diff(&d[0]), cfg.fs, nseg, Window::Hann);
-    let (_, pf, _) = welch(&diff(&d[1]), cfg.fs, nseg, Window::Hann);
+    let nseg = (seg_s * fs) as usize;
+    let (f, pm, _) = welch(&diff(&d[0]), fs, nseg, Window::Hann);
+    let (_, pf, _) = welch(&diff(&d[1]), fs, nseg, Window::Hann);
     bands(lo, hi, 10)
         .into_iter()
         .map(|(a, b)| {
@@ -159,14 +178,22 @@ fn ratio_deviation(
 #[test]
 fn closed_loop_suppression_matches_the_discrete_loop_within_1_db() {
     // hifi 10 s: 2 s segments, from 3 Hz (f T_seg >= 6) to 10 kHz.
-    for (fc, got, want) in ratio_deviation(Model::Hifi, 10.0, 2.0, 3.0, 1e4) {
+    for (fc, got, want) in ratio_deviation(Model::Hifi, 10.0, 2.0, 3.0, 1e4, None) {
+        assert!(
+            (got - want).abs() < 1.0,
+            "hifi {fc:.2} Hz: {got:.2} dB vs {want:.2} dB"
+        );
+    }
+    // hifi 400 s (4e7 samples) decimated to 100 Hz: 60 s segments, from 0.1 Hz to 3 Hz,
+    // so that the hifi model is checked over the whole 0.1 Hz - 10 kHz span.
+    for (fc, got, want) in ratio_deviation(Model::Hifi, 400.0, 60.0, 0.1, 3.0, Some(100.0)) {
         assert!(
             (got - want).abs() < 1.0,
             "hifi {fc:.2} Hz: {got:.2} dB vs {want:.2} dB"
         );
     }
     // econ 1000 s: 100 s segments, from 0.1 Hz to 1 kHz.
-    for (fc, got, want) in ratio_deviation(Model::Econ, 1000.0, 100.0, 0.1, 1e3) {
+    for (fc, got, want) in ratio_deviation(Model::Econ, 1000.0, 100.0, 0.1, 1e3, None) {
         assert!(
             (got - want).abs() < 1.0,
             "econ {fc:.2} Hz: {got:.2} dB vs {want:.2} dB"

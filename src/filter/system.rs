@@ -432,6 +432,50 @@ pub struct System {
     len: usize,
     /// The output is linear in the state: `free_output = sum c_i x_i` (no serial chain).
     c: Vec<f64>,
+    /// The root cascade's coefficients as arrays when every section is first order (the
+    /// simulation's controllers): the same arithmetic as [`cascade_step`], bit for bit,
+    /// without the per-section dispatch.
+    first_order: Option<FirstOrderChain>,
+}
+
+/// A cascade of first-order sections `y = u + x`, `x' = x + (k u - e x)`, as arrays.
+#[derive(Debug, Clone)]
+struct FirstOrderChain {
+    g: f64,
+    k: Vec<f64>,
+    e: Vec<f64>,
+}
+
+impl FirstOrderChain {
+    fn of(root: &Node) -> Option<Self> {
+        let Node::Cascade { g, secs } = root else {
+            return None;
+        };
+        let mut k = Vec::with_capacity(secs.len());
+        let mut e = Vec::with_capacity(secs.len());
+        for s in secs {
+            let Section::First { k: ki, e: ei } = *s else {
+                return None;
+            };
+            k.push(ki);
+            e.push(ei);
+        }
+        Some(FirstOrderChain { g: *g, k, e })
+    }
+
+    #[inline(always)]
+    fn step(&self, x: &mut [f64], u: f64) -> f64 {
+        let n = self.k.len().min(self.e.len()).min(x.len());
+        let (x, k, e) = (&mut x[..n], &self.k[..n], &self.e[..n]);
+        let mut y = self.g * u;
+        for i in 0..n {
+            let xi = x[i];
+            let out = y + xi;
+            x[i] = (xi + k[i] * y) - e[i] * xi;
+            y = out;
+        }
+        y
+    }
 }
 
 /// The mutable state of a [`System`] (all zeros when created).
@@ -505,6 +549,7 @@ impl System {
             })
             .collect();
         Ok(System {
+            first_order: FirstOrderChain::of(&root),
             d: root.feedthrough(),
             len,
             root,
@@ -535,6 +580,9 @@ impl System {
     /// One sample: returns `y[n] = d u[n] + free_output` and advances the state.
     #[inline(always)]
     pub fn step(&self, st: &mut SystemState, u: f64) -> f64 {
+        if let Some(c) = &self.first_order {
+            return c.step(&mut st.x, u);
+        }
         match &self.root {
             // The common case (one cascade) without the recursion.
             Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),

@@ -48,8 +48,8 @@ pub struct Simulation {
 
 #[derive(Debug, Clone)]
 enum Plant {
-    Hifi(hifi::Hifi),
-    Econ(econ::Econ),
+    Hifi(Box<hifi::Hifi>),
+    Econ(Box<econ::Econ>),
 }
 
 impl Simulation {
@@ -57,8 +57,8 @@ impl Simulation {
     pub fn new(cfg: &SimConfig) -> Result<Self> {
         cfg.validate()?;
         let plant = match cfg.model {
-            Model::Hifi => Plant::Hifi(hifi::Hifi::new(cfg)?),
-            Model::Econ => Plant::Econ(econ::Econ::new(cfg)?),
+            Model::Hifi => Plant::Hifi(Box::new(hifi::Hifi::new(cfg)?)),
+            Model::Econ => Plant::Econ(Box::new(econ::Econ::new(cfg)?)),
         };
         Ok(Simulation {
             cfg: cfg.clone(),
@@ -84,8 +84,8 @@ impl Simulation {
     /// diverging frame is pushed first) or on a sink error.
     pub fn run<S: FrameSink>(&self, seed: u64, sink: &mut S, ctl: Control) -> Result<Outcome> {
         match &self.plant {
-            Plant::Hifi(h) => drive(h, &self.cfg, seed, sink, ctl),
-            Plant::Econ(e) => drive(e, &self.cfg, seed, sink, ctl),
+            Plant::Hifi(h) => drive(h.as_ref(), &self.cfg, seed, sink, ctl),
+            Plant::Econ(e) => drive(e.as_ref(), &self.cfg, seed, sink, ctl),
         }
     }
 }

@@ -38,6 +38,36 @@ impl FrameSink for Keep {
     }
 }
 
+/// Keeps the listed channels after the anti-alias decimator (for long high-rate runs whose
+/// full-rate series would not fit in memory).
+pub struct KeepDecimated {
+    pub dec: armlock::filter::Decimator,
+    st: armlock::filter::DecimatorState,
+    pub keep: Keep,
+}
+
+impl KeepDecimated {
+    pub fn new(idx: &[usize], fs_in: f64, fs_out: f64) -> Self {
+        let dec = armlock::filter::Decimator::new(fs_in, fs_out).expect("decimator");
+        let st = dec.state(8);
+        KeepDecimated {
+            dec,
+            st,
+            keep: Keep::new(idx),
+        }
+    }
+}
+
+impl FrameSink for KeepDecimated {
+    fn push(&mut self, f: &Frame) -> armlock::Result<()> {
+        if let Some(y) = self.dec.push(&mut self.st, f) {
+            let y: Frame = y.try_into().expect("8 channels");
+            self.keep.push(&y)?;
+        }
+        Ok(())
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Window {
     Hann,
