@@ -84,11 +84,11 @@ fn sinusoidal_range_orbit_frequency() {
     let out = run_chain(range_data(t, r), &ChainConfig::default()).unwrap();
     let g = sinc(f * h) * spline_gain(f * h, f * h) * out.fir.amplitude(f);
     let amp = 2.0 * PI * f * a / LAMBDA * g;
-    // Skip 300 s at each end: natural-spline end effects decay by 0.27 per knot.
+    // Every sample, ends included: the not-a-knot spline has no end effect at this level
+    // (a natural spline's is 5 Hz at the first sample, above the 1.6 Hz tolerance).
     let s = &out.series;
-    let skip = (300.0 / s.dt) as usize;
     let mut worst: f64 = 0.0;
-    for k in skip..s.one_way_hz.len() - skip {
+    for k in 0..s.one_way_hz.len() {
         let tk = out.t0_s + k as f64 * s.dt;
         let want = -amp * (2.0 * PI * f * tk + phi).cos();
         worst = worst.max((s.one_way_hz[k] - want).abs());
