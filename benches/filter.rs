@@ -88,24 +88,17 @@ fn master_controller_free_output_and_step(b: Bencher) {
 /// 8 channels 100 kHz -> 10 Hz, one `push` per input frame.
 #[divan::bench]
 fn decimator_8ch_100k_to_10(b: Bencher) {
-    let dec = Decimator::new(100e3, 10.0).unwrap();
-    let mut st = dec.state(8);
-    let frames = frames();
-    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
-        let mut acc = 0.0;
-        for f in &frames {
-            if let Some(y) = dec.push(&mut st, f) {
-                acc += y[0];
-            }
-        }
-        black_box(acc)
-    });
+    per_frame_bench(b, 100e3);
 }
 
 /// 8 channels 4 kHz -> 10 Hz (the economized model's saving path), one `push` per input frame.
 #[divan::bench]
 fn decimator_8ch_4k_to_10(b: Bencher) {
-    let dec = Decimator::new(4e3, 10.0).unwrap();
+    per_frame_bench(b, 4e3);
+}
+
+fn per_frame_bench(b: Bencher, fs_in: f64) {
+    let dec = Decimator::new(fs_in, 10.0).unwrap();
     let mut st = dec.state(8);
     let frames = frames();
     b.counter(ItemsCount::new(BLOCK)).bench_local(|| {

@@ -38,41 +38,34 @@ const ECON_S: f64 = 500.0;
 
 #[divan::bench(sample_count = 10)]
 fn hifi_model(b: Bencher) {
-    let s = sim(Model::Hifi, HIFI_S);
-    b.counter(ItemsCount::new(s.config().samples()))
-        .bench(|| s.run(1, &mut Discard, Control::default()).unwrap());
+    model_alone(b, Model::Hifi, HIFI_S);
 }
 
 #[divan::bench(sample_count = 10)]
 fn hifi_written_10hz(b: Bencher) {
-    let s = sim(Model::Hifi, HIFI_S);
-    let fs = s.config().fs;
-    let dir = tempfile::tempdir().unwrap();
-    b.counter(ItemsCount::new(s.config().samples())).bench(|| {
-        let info = RunInfo {
-            model: "bench".into(),
-            sample_rate_hz: fs,
-            duration_requested_s: s.config().duration_s,
-            ..Default::default()
-        };
-        let down = Decimate::new(fs, 10.0).unwrap();
-        let mut w = RunWriter::create(dir.path(), info, down, WriterOptions::default()).unwrap();
-        let r = s.run(1, &mut w, Control::default());
-        assert_eq!(r.as_ref().ok(), Some(&Outcome::Completed));
-        w.finish(&r).unwrap()
-    });
+    written_10hz(b, Model::Hifi, HIFI_S);
 }
 
 #[divan::bench(sample_count = 10)]
 fn econ_model(b: Bencher) {
-    let s = sim(Model::Econ, ECON_S);
-    b.counter(ItemsCount::new(s.config().samples()))
-        .bench(|| s.run(1, &mut Discard, Control::default()).unwrap());
+    model_alone(b, Model::Econ, ECON_S);
 }
 
 #[divan::bench(sample_count = 10)]
 fn econ_written_10hz(b: Bencher) {
-    let s = sim(Model::Econ, ECON_S);
+    written_10hz(b, Model::Econ, ECON_S);
+}
+
+/// The model alone: frames go to `black_box`.
+fn model_alone(b: Bencher, model: Model, duration_s: f64) {
+    let s = sim(model, duration_s);
+    b.counter(ItemsCount::new(s.config().samples()))
+        .bench(|| s.run(1, &mut Discard, Control::default()).unwrap());
+}
+
+/// What `armlock simulate --save-rate 10` runs: the model into a `RunWriter<Decimate>`.
+fn written_10hz(b: Bencher, model: Model, duration_s: f64) {
+    let s = sim(model, duration_s);
     let fs = s.config().fs;
     let dir = tempfile::tempdir().unwrap();
     b.counter(ItemsCount::new(s.config().samples())).bench(|| {

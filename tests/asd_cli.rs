@@ -1,22 +1,11 @@
 //! `armlock asd` end to end: reading .npz + manifest, CSV and plain text, the outputs,
 //! and bad input (exit code 2 with the problem named).
 
+mod spectral_common;
+use spectral_common::white;
+
 use std::path::Path;
 use std::process::Command;
-
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
-
-fn white(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let v: f64 = StandardNormal.sample(&mut rng);
-            sigma * v
-        })
-        .collect()
-}
 
 fn armlock(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_armlock"))

@@ -1,22 +1,12 @@
 //! LPSD and Welch on noise of known spectrum: white noise, random walk (1/f ASD) and
 //! double integration (f^-2 ASD) over four decades; the rectangular window's leakage.
 
+mod spectral_common;
+use spectral_common::white;
+
 use armlock::spectral::{
     chi2_quantile_wh, lpsd, welch, Detrend, LpsdConfig, Spectrum, WelchConfig, Window,
 };
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
-
-fn white(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let v: f64 = StandardNormal.sample(&mut rng);
-            sigma * v
-        })
-        .collect()
-}
 
 fn integrate(x: &[f64]) -> Vec<f64> {
     let mut s = 0.0;

@@ -1,19 +1,9 @@
 //! Multi-rate stitching of two runs of the same white process at 10 Hz and 1 kHz.
 
-use armlock::spectral::{chi2_quantile_wh, lpsd, stitch, LpsdConfig, StitchConfig};
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
+mod spectral_common;
+use spectral_common::white;
 
-fn white(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let v: f64 = StandardNormal.sample(&mut rng);
-            sigma * v
-        })
-        .collect()
-}
+use armlock::spectral::{chi2_quantile_wh, lpsd, stitch, LpsdConfig, StitchConfig};
 
 #[test]
 fn two_rates_join_at_a_seam_inside_both_bands() {

@@ -1,23 +1,13 @@
 //! Welch: white-noise level against the chi-squared bound, sine amplitude against the
 //! window's scalloping loss, coloured noise against |H| * ASD, bad input.
 
+mod spectral_common;
+use spectral_common::white;
+
 use armlock::spectral::{
     chi2_quantile_wh, welch, Detrend, Scaling, WelchConfig, Window, WindowSums,
 };
 use armlock::Error;
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
-
-fn white(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let v: f64 = StandardNormal.sample(&mut rng);
-            sigma * v
-        })
-        .collect()
-}
 
 const WINDOWS: [Window; 5] = [
     Window::Rectangular,

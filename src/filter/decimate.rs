@@ -353,6 +353,20 @@ fn boxcar_taps(r: usize, n: usize) -> Vec<f64> {
     h.iter().map(|v| v / s).collect()
 }
 
+/// Calls `self.$f::<M>(args)` for the first stage's row count `M` in 1..=4 (the block paths
+/// hold that many rows in registers); false for any other count.
+macro_rules! by_rows {
+    ($self:ident, $f:ident, $($a:expr),*) => {
+        match $self.stages[0].m {
+            1 => { $self.$f::<1>($($a),*); true }
+            2 => { $self.$f::<2>($($a),*); true }
+            3 => { $self.$f::<3>($($a),*); true }
+            4 => { $self.$f::<4>($($a),*); true }
+            _ => false,
+        }
+    };
+}
+
 impl Decimator {
     /// Designs a decimator from `fs_in` to `fs_out` (Hz); `fs_in / fs_out` must be an integer.
     ///
@@ -531,16 +545,10 @@ impl Decimator {
         frames: &[[f64; 8]],
         emit: &mut impl FnMut(usize, &[f64]),
     ) {
-        match self.stages[0].m {
-            1 => self.block8_m::<1>(st, frames, emit),
-            2 => self.block8_m::<2>(st, frames, emit),
-            3 => self.block8_m::<3>(st, frames, emit),
-            4 => self.block8_m::<4>(st, frames, emit),
-            _ => {
-                for (i, f) in frames.iter().enumerate() {
-                    if let Some(y) = self.push8(st, f) {
-                        emit(i, y);
-                    }
+        if !by_rows!(self, block8_m, st, frames, emit) {
+            for (i, f) in frames.iter().enumerate() {
+                if let Some(y) = self.push8(st, f) {
+                    emit(i, y);
                 }
             }
         }
@@ -653,12 +661,8 @@ impl Decimator {
         frames: &[[f64; 8]],
         emit: &mut impl FnMut(usize, &[f64]),
     ) {
-        match self.stages[0].m {
-            1 => self.block8_m_avx2::<1>(st, frames, emit),
-            2 => self.block8_m_avx2::<2>(st, frames, emit),
-            3 => self.block8_m_avx2::<3>(st, frames, emit),
-            4 => self.block8_m_avx2::<4>(st, frames, emit),
-            _ => self.block8(st, frames, emit),
+        if !by_rows!(self, block8_m_avx2, st, frames, emit) {
+            self.block8(st, frames, emit)
         }
     }
 
