@@ -99,9 +99,8 @@ impl Core for Econ {
         if CLOSED {
             // The loop nu = nfm - fg - dg err, err = dt nu + ft + v (v = shm - rt - hold),
             // solved for both unknowns as direct functions of the free responses, so that
-            // neither waits for the other: the sample's critical path is one multiply and
-            // two adds after the filters' free outputs (about 40% shorter than solving for
-            // nu and then deriving err from it).
+            // neither waits for the other (no speed change measured: the loop is not bound
+            // by this chain) and every channel is computed once.
             let ft = self.arm.free_step(&mut st.arm);
             let fg = self.gm.free_step(&mut st.gm);
             let v = shm - rt - hold;
