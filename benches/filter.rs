@@ -2,60 +2,29 @@
 //! Each benchmark processes a block; divide the reported time by the block length (the
 //! `items` throughput line shows it directly).
 
+use armlock::design::Design;
 use armlock::filter::{Decimator, Method, System};
 use armlock::lti::Lti;
 use armlock::noise::{gaussian, stream_rng, PowerLawNoise};
 use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
-use num_complex::Complex64;
-use std::f64::consts::PI;
 
 const BLOCK: usize = 100_000;
 
-fn zpk_hz(k: f64, zeros: &[f64], poles: &[f64]) -> Lti {
-    let r = |v: &[f64]| {
-        v.iter()
-            .map(|f| Complex64::new(-2.0 * PI * f, 0.0))
-            .collect()
-    };
-    Lti::Zpk {
-        k,
-        zeros: r(zeros),
-        poles: r(poles),
-    }
+/// A stage of the `grace-fo` preset (the same file `armlock` reads).
+fn stage(name: &str) -> Lti {
+    Design::preset("grace-fo")
+        .and_then(|d| d.stage_lti(name))
+        .expect("grace-fo stage")
 }
 
-/// The grace-fo master controller (MODEL.md Table II, stage 1's first pole at 0.7 Hz).
+/// The grace-fo master controller `G0 G1^2 (G2 + G3) G4 G5^2`.
 fn master() -> Lti {
-    let g1 = zpk_hz(1.0, &[0.1, 100.0], &[0.7, 3.0]);
-    let k3 = [
-        99.0, 147.0, 218.0, 323.0, 480.0, 713.0, 1.06e3, 1.57e3, 2.33e3,
-    ];
-    let p3 = [
-        50.0, 105.0, 221.0, 463.0, 972.0, 2.04e3, 4.29e3, 9.01e3, 1.89e4,
-    ];
-    let mut par = vec![zpk_hz(251.0, &[], &[1.0])];
-    par.extend(k3.iter().zip(p3).map(|(k, p)| zpk_hz(*k, &[], &[p])));
-    let g5 = zpk_hz(1.0, &[0.0], &[]);
-    Lti::Product(vec![
-        Lti::gain(3.0),
-        g1.clone(),
-        g1,
-        Lti::Sum(par),
-        zpk_hz(1.0, &[], &[3e-3, 3e-3]),
-        g5.clone(),
-        g5,
-    ])
+    Design::preset("grace-fo").expect("preset").controller_lti()
 }
 
-fn main() {
-    divan::main();
-}
-
-/// grace-fo master controller, one `step` per sample at 100 kHz.
-#[divan::bench]
-fn master_controller_step(b: Bencher) {
-    let sys = System::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
+/// `BLOCK` steps of `sys` driven by a sine.
+fn step_bench(b: Bencher, sys: System) {
     let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
     let mut st = sys.state();
     b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
@@ -65,6 +34,29 @@ fn master_controller_step(b: Bencher) {
         }
         black_box(acc)
     });
+}
+
+fn main() {
+    divan::main();
+}
+
+/// grace-fo master controller, one `step` per sample at 100 kHz.
+#[divan::bench]
+fn master_controller_step(b: Bencher) {
+    step_bench(
+        b,
+        System::from_lti(&master(), 100e3, Method::Bilinear).unwrap(),
+    );
+}
+
+/// The economized controller (no stage 3: seven first-order sections), one `step` per
+/// sample at 4 kHz, as the economized model steps it.
+#[divan::bench]
+fn econ_controller_step(b: Bencher) {
+    let lti = Design::preset("grace-fo")
+        .and_then(|d| d.economized_controller_lti())
+        .expect("economized controller");
+    step_bench(b, System::from_lti(&lti, 4e3, Method::Bilinear).unwrap());
 }
 
 /// `free_output` then `step` (what a model solving an algebraic loop does).
@@ -178,49 +170,24 @@ fn gaussian_draw(b: Bencher) {
 /// Diagnostics: the master controller's series part alone (6 first-order sections).
 #[divan::bench]
 fn master_series_part_step(b: Bencher) {
-    let g1 = zpk_hz(1.0, &[0.1, 100.0], &[0.7, 3.0]);
-    let g5 = zpk_hz(1.0, &[0.0], &[]);
+    let g1 = stage("G1");
+    let g5 = stage("G5");
     let lti = Lti::Product(vec![
-        Lti::gain(3.0),
+        stage("G0"),
         g1.clone(),
         g1,
-        zpk_hz(1.0, &[], &[3e-3, 3e-3]),
+        stage("G4"),
         g5.clone(),
         g5,
     ]);
-    let sys = System::from_lti(&lti, 100e3, Method::Bilinear).unwrap();
-    let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
-    let mut st = sys.state();
-    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
-        let mut acc = 0.0;
-        for &u in &input {
-            acc += sys.step(&mut st, u);
-        }
-        black_box(acc)
-    });
+    step_bench(b, System::from_lti(&lti, 100e3, Method::Bilinear).unwrap());
 }
 
 /// Diagnostics: the master controller's parallel bank alone (stages 2 + 3, 10 branches).
 #[divan::bench]
 fn master_bank_step(b: Bencher) {
-    let k3 = [
-        99.0, 147.0, 218.0, 323.0, 480.0, 713.0, 1.06e3, 1.57e3, 2.33e3,
-    ];
-    let p3 = [
-        50.0, 105.0, 221.0, 463.0, 972.0, 2.04e3, 4.29e3, 9.01e3, 1.89e4,
-    ];
-    let mut par = vec![zpk_hz(251.0, &[], &[1.0])];
-    par.extend(k3.iter().zip(p3).map(|(k, p)| zpk_hz(*k, &[], &[p])));
-    let sys = System::from_lti(&Lti::Sum(par), 100e3, Method::Bilinear).unwrap();
-    let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
-    let mut st = sys.state();
-    b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
-        let mut acc = 0.0;
-        for &u in &input {
-            acc += sys.step(&mut st, u);
-        }
-        black_box(acc)
-    });
+    let lti = Lti::Sum(vec![stage("G2"), stage("G3")]);
+    step_bench(b, System::from_lti(&lti, 100e3, Method::Bilinear).unwrap());
 }
 
 /// Diagnostics: `free_output` alone (a dot product with the 16 states).

@@ -34,7 +34,9 @@ fn sim(model: Model, duration_s: f64) -> Simulation {
 /// The paper's shortest hifi run (10 s): long enough that the writer's fixed costs (files
 /// created, `run.npz` packed) do not dominate, as they did with 2 s.
 const HIFI_S: f64 = 10.0;
-const ECON_S: f64 = 500.0;
+/// The paper's economized run (10 ks, 4e7 samples); with 500 s the writer's fixed costs
+/// took about 4 % off the rate.
+const ECON_S: f64 = 10_000.0;
 
 #[divan::bench(sample_count = 10)]
 fn hifi_model(b: Bencher) {

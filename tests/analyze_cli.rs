@@ -6,11 +6,13 @@ fn armlock() -> Command {
     Command::new(env!("CARGO_BIN_EXE_armlock"))
 }
 
-#[test]
-fn grace_fo_writes_outputs_and_says_stable() {
+/// `armlock analyze ARGS --out TMP`, which must succeed: the directory and stdout.
+fn analyze(args: &[&str]) -> (tempfile::TempDir, Vec<u8>) {
     let dir = tempfile::tempdir().unwrap();
     let out = armlock()
-        .args(["analyze", "--out"])
+        .arg("analyze")
+        .args(args)
+        .arg("--out")
         .arg(dir.path())
         .output()
         .unwrap();
@@ -19,7 +21,19 @@ fn grace_fo_writes_outputs_and_says_stable() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8(out.stdout).unwrap();
+    (dir, out.stdout)
+}
+
+/// [`analyze`] with `--json`: the directory and the summary printed on stdout.
+fn analyze_json(args: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
+    let (dir, stdout) = analyze(&[args, &["--json"]].concat());
+    (dir, serde_json::from_slice(&stdout).unwrap())
+}
+
+#[test]
+fn grace_fo_writes_outputs_and_says_stable() {
+    let (dir, stdout) = analyze(&[]);
+    let text = String::from_utf8(stdout).unwrap();
     assert!(text.contains("STABLE (Nyquist: 0 encirclements"), "{text}");
     for f in [
         "response.csv",
@@ -48,14 +62,7 @@ fn grace_fo_writes_outputs_and_says_stable() {
 
 #[test]
 fn table2_json_says_unstable_with_a_growing_pair() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = armlock()
-        .args(["analyze", "--design", "table2", "--json", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (_dir, json) = analyze_json(&["--design", "table2"]);
     assert_eq!(json["delayed"]["nyquist"]["stable"], false);
     assert_eq!(json["delayed"]["nyquist"]["encirclements"], 2);
     assert_eq!(
@@ -113,14 +120,7 @@ fn bad_input_exits_2_with_a_message() {
 
 #[test]
 fn pulling_from_the_shipped_day() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = armlock()
-        .args(["analyze", "--json", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (dir, json) = analyze_json(&[]);
     let p = &json["doppler_pulling"];
     let d = p["delayed_hz"].as_f64().unwrap();
     // MODEL.md: the locked laser follows the orbital Doppler with an RMS of about 29 MHz
@@ -155,14 +155,7 @@ fn pulling_from_the_shipped_day() {
 fn table2_pulls_by_gigahertz() {
     // Issue 4: with the literal Table II (70 mHz pole, lower UGF ~1.5 mHz) the gain at the
     // orbital frequency is about a hundred times higher, so the same Doppler pulls by GHz.
-    let dir = tempfile::tempdir().unwrap();
-    let out = armlock()
-        .args(["analyze", "--design", "table2", "--json", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (_dir, json) = analyze_json(&["--design", "table2"]);
     let d = json["doppler_pulling"]["delayed_hz"].as_f64().unwrap();
     assert!(d > 1e9, "{d}");
 }

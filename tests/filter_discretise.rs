@@ -83,6 +83,15 @@ fn impulse(sys: &System, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The DTFT of `h` at `f` Hz (sample rate `fs`).
+fn dtft(h: &[f64], f: f64, fs: f64) -> Complex64 {
+    let th = 2.0 * PI * f / fs;
+    h.iter()
+        .enumerate()
+        .map(|(n, v)| v * Complex64::from_polar(1.0, -th * n as f64))
+        .sum()
+}
+
 #[test]
 fn single_pole_matches_closed_forms() {
     let (fs, fa) = (1e3, 50.0);
@@ -329,12 +338,7 @@ fn impulse_response_matches_response_hz() {
         let h = impulse(&sys, 8192);
         assert!(h[8000..].iter().all(|v| v.abs() < 1e-12));
         for f in [0.0, 3.0, 31.0, 200.0, 499.0] {
-            let th = 2.0 * PI * f / fs;
-            let dft: Complex64 = h
-                .iter()
-                .enumerate()
-                .map(|(n, v)| v * Complex64::from_polar(1.0, -th * n as f64))
-                .sum();
+            let dft = dtft(&h, f, fs);
             let r = sys.response_hz(f);
             assert!((dft - r).norm() < 1e-10 * r.norm().max(1.0), "{m:?} f {f}");
         }
@@ -558,12 +562,7 @@ fn a_differentiator_may_take_its_pole_from_a_parallel_bank() {
     let h = impulse(&sys, 4000);
     assert!(h[3000..].iter().all(|v| v.abs() < 1e-12));
     for f in [1.0, 50.0, 300.0] {
-        let th = 2.0 * PI * f / fs;
-        let dft: Complex64 = h
-            .iter()
-            .enumerate()
-            .map(|(n, v)| v * Complex64::from_polar(1.0, -th * n as f64))
-            .sum();
+        let dft = dtft(&h, f, fs);
         assert!((dft - sys.response_hz(f)).norm() < 1e-9 * dft.norm());
     }
     // and the feedthrough identity holds

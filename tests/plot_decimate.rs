@@ -1,6 +1,8 @@
 //! Min/max decimation keeps every bucket's extremes; long series give small SVGs.
 
+mod plot_common;
 use armlock::plot::{decimate_minmax, Color, Figure, Panel, Series};
+use plot_common::polylines;
 use proptest::prelude::*;
 
 fn bucket(x: f64, r: (f64, f64), n: usize) -> i64 {
@@ -75,24 +77,10 @@ fn million_point_series_gives_small_svg_with_exact_envelope() {
     );
     // The spike and the global minimum are drawn at their exact pixel rows.
     let f = &fig.frames().unwrap()[0];
-    let stroke = format!("stroke=\"#{:02X}{:02X}{:02X}\"", c.r, c.g, c.b);
-    let ys_px: Vec<i32> = svg
-        .split("<polyline")
-        .skip(1)
-        .filter(|s| s.split("/>").next().unwrap().contains(&stroke))
-        .flat_map(|s| {
-            let pts = s
-                .split("points=\"")
-                .nth(1)
-                .unwrap()
-                .split('"')
-                .next()
-                .unwrap()
-                .to_string();
-            pts.split_whitespace()
-                .map(|p| p.split_once(',').unwrap().1.parse::<i32>().unwrap())
-                .collect::<Vec<_>>()
-        })
+    let ys_px: Vec<i32> = polylines(&svg, c)
+        .into_iter()
+        .flatten()
+        .map(|(_, y)| y)
         .collect();
     let ymin = y.iter().copied().fold(f64::INFINITY, f64::min);
     assert_eq!(

@@ -1,6 +1,8 @@
 //! Rendering with the embedded font: PNG size and content, SVG text, line breaks at NaN.
 
+mod plot_common;
 use armlock::plot::{Color, Figure, Panel, Series, Style, PALETTE};
+use plot_common::polylines;
 
 fn asd_figure() -> Figure {
     let f: Vec<f64> = (1..=500).map(|i| i as f64 * 0.02).collect();
@@ -64,30 +66,6 @@ fn png_and_svg_files_render_with_embedded_font() {
     assert!(svg.contains("font-family=\"DejaVu Sans, sans-serif\""));
     // The SVG string and the file are the same document.
     assert_eq!(asd_figure().to_svg_string().unwrap(), svg);
-}
-
-/// Polylines (as lists of points) stroked in colour `c` in an SVG written by plotters.
-fn polylines(svg: &str, c: Color) -> Vec<Vec<(i32, i32)>> {
-    let stroke = format!("stroke=\"#{:02X}{:02X}{:02X}\"", c.r, c.g, c.b);
-    svg.split("<polyline")
-        .skip(1)
-        .filter(|s| s.split("/>").next().unwrap().contains(&stroke))
-        .map(|s| {
-            let pts = s
-                .split("points=\"")
-                .nth(1)
-                .unwrap()
-                .split('"')
-                .next()
-                .unwrap();
-            pts.split_whitespace()
-                .map(|p| {
-                    let (x, y) = p.split_once(',').unwrap();
-                    (x.parse().unwrap(), y.parse().unwrap())
-                })
-                .collect()
-        })
-        .collect()
 }
 
 #[test]

@@ -17,6 +17,18 @@ struct Watch {
     dop: Vec<(f64, f64)>,
 }
 
+impl Watch {
+    fn new(fs: f64) -> Self {
+        Watch {
+            fs,
+            n: 0,
+            peak: 0.0,
+            peak_t: 0.0,
+            dop: vec![],
+        }
+    }
+}
+
 impl FrameSink for Watch {
     fn push(&mut self, f: &Frame) -> armlock::Result<()> {
         if f[ch::MASTER].abs() > self.peak {
@@ -41,13 +53,7 @@ fn shipped_day_lock_transient_and_series_input() {
         series: series.clone(),
         start_s: start,
     };
-    let mut w = Watch {
-        fs: cfg.fs,
-        n: 0,
-        peak: 0.0,
-        peak_t: 0.0,
-        dop: vec![],
-    };
+    let mut w = Watch::new(cfg.fs);
     let out = Simulation::new(&cfg)
         .unwrap()
         .run(1, &mut w, Control::default())
@@ -76,13 +82,7 @@ fn shipped_day_lock_transient_and_series_input() {
             series: series.clone(),
             start_s: s0,
         };
-        let mut w = Watch {
-            fs: cfg.fs,
-            n: 0,
-            peak: 0.0,
-            peak_t: 0.0,
-            dop: vec![],
-        };
+        let mut w = Watch::new(cfg.fs);
         Simulation::new(&cfg)
             .unwrap()
             .run(1, &mut w, Control::default())

@@ -213,11 +213,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let info = RunInfo {
         command_line: std::env::args().collect(),
-        design: DesignInfo {
-            name: design.name.clone(),
-            origin: design.origin.clone(),
-            toml: design.source_text.clone(),
-        },
+        design: DesignInfo::of(&design),
         model: model.name().to_string(),
         seed: args.seed,
         sample_rate_hz: cfg.fs,

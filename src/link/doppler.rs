@@ -821,16 +821,16 @@ mod tests {
     }
 
     /// The orbital Doppler (1.6 MHz one way, 5600 s period) sampled every 10 s and splined to
-    /// 10 Hz: the not-a-knot error stays small up to the first sample, within the classic
-    /// interpolation bound `5/384 h^4 max|f''''|` times 4 (the end pieces' constant is larger
-    /// than the interior one); the natural spline's end error is 1e3 times larger.
+    /// 10 Hz: over the first 100 s the not-a-knot error stays within the textbook cubic-spline
+    /// bound `5/384 h^4 max|f''''|` (3.3e-4 Hz here; measured 2.9e-4 Hz, deterministic), which
+    /// the natural spline's forced zero curvature exceeds by four orders (3.9 Hz).
     #[test]
     fn not_a_knot_has_no_end_error() {
         let (a, w, h) = (1.6e6, 2.0 * std::f64::consts::PI / 5600.0, 10.0);
         let f = |t: f64| a * (w * t + 0.4).sin();
         let x: Vec<f64> = (0..200).map(|i| i as f64 * h).collect();
         let y: Vec<f64> = x.iter().map(|&t| f(t)).collect();
-        let bound = 4.0 * 5.0 / 384.0 * h.powi(4) * a * w.powi(4);
+        let bound = 5.0 / 384.0 * h.powi(4) * a * w.powi(4);
         let end_err = |s: &CubicSpline| {
             (0..1000)
                 .map(|k| {
@@ -843,7 +843,7 @@ mod tests {
         let nat = end_err(&CubicSpline::natural(&x, &y).unwrap());
         println!("first 100 s: not-a-knot {nak:.3e} Hz, natural {nat:.3e} Hz, bound {bound:.3e}");
         assert!(nak < bound, "{nak} vs {bound}");
-        assert!(nat > 1e3 * nak);
+        assert!(nat > 1e3 * bound, "{nat}");
     }
 
     #[test]

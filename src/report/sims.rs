@@ -174,11 +174,7 @@ pub fn run_recorded(
     };
     let info = RunInfo {
         command_line: std::env::args().collect(),
-        design: DesignInfo {
-            name: design.name.clone(),
-            origin: design.origin.clone(),
-            toml: design.source_text.clone(),
-        },
+        design: DesignInfo::of(design),
         model: cfg.model.name().to_string(),
         seed: cfg.seed,
         sample_rate_hz: cfg.fs,

@@ -90,6 +90,43 @@ impl Simulation {
     }
 }
 
+/// Samples `*n..end` with the loop open or closed (`CLOSED`); `Some(Diverged)` when the guard
+/// trips (a NaN is outside too), after the diverging frame was pushed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn phase<const CLOSED: bool, C: Core, S: FrameSink>(
+    core: &C,
+    st: &mut C::State,
+    dop: &mut DopplerCursor,
+    sink: &mut S,
+    n: &mut u64,
+    end: u64,
+    hold: f64,
+    guard: f64,
+    fs: f64,
+) -> Result<Option<Outcome>> {
+    let inside = |x: f64| x.abs() <= guard;
+    while *n < end {
+        let f = core.tick::<CLOSED>(st, dop.next_value(), hold);
+        sink.push(&f)?;
+        let bad = if !inside(f[ch::MASTER]) {
+            Some(f[ch::MASTER])
+        } else if C::HAS_REPEATER && !inside(f[ch::REPEATER]) {
+            Some(f[ch::REPEATER])
+        } else {
+            None
+        };
+        if let Some(v) = bad {
+            return Ok(Some(Outcome::Diverged {
+                at_s: *n as f64 / fs,
+                value_hz: v,
+            }));
+        }
+        *n += 1;
+    }
+    Ok(None)
+}
+
 /// Builds a [`Simulation`] for `cfg` and runs it with `cfg.seed`.
 pub fn run<S: FrameSink>(cfg: &SimConfig, sink: &mut S, ctl: Control) -> Result<Outcome> {
     Simulation::new(cfg)?.run(cfg.seed, sink, ctl)
@@ -127,17 +164,6 @@ fn drive<C: Core, S: FrameSink>(
     let mut dop = DopplerCursor::new(&cfg.doppler, fs);
     let mut hold = 0.0;
     let mut n = 0u64;
-    // Checks the guard; a NaN is outside too.
-    let inside = |x: f64| x.abs() <= guard;
-    let diverged = |f: &Frame| -> Option<f64> {
-        if !inside(f[ch::MASTER]) {
-            Some(f[ch::MASTER])
-        } else if C::HAS_REPEATER && !inside(f[ch::REPEATER]) {
-            Some(f[ch::REPEATER])
-        } else {
-            None
-        }
-    };
     while n < total {
         if ctl.stopped() {
             return Ok(Outcome::Interrupted {
@@ -147,30 +173,18 @@ fn drive<C: Core, S: FrameSink>(
         let end = (n + Control::BLOCK).min(total);
         dop.resync(n);
         let open_end = end.min(lock.max(n));
-        while n < open_end {
-            let f = core.tick::<false>(&mut st, dop.next_value(), 0.0);
-            sink.push(&f)?;
-            if let Some(v) = diverged(&f) {
-                return Ok(Outcome::Diverged {
-                    at_s: n as f64 / fs,
-                    value_hz: v,
-                });
-            }
-            n += 1;
+        if let Some(o) = phase::<false, C, S>(
+            core, &mut st, &mut dop, sink, &mut n, open_end, 0.0, guard, fs,
+        )? {
+            return Ok(o);
         }
         if n == lock && n < end {
             hold = core.beat_doppler(&st, dop.current());
         }
-        while n < end {
-            let f = core.tick::<true>(&mut st, dop.next_value(), hold);
-            sink.push(&f)?;
-            if let Some(v) = diverged(&f) {
-                return Ok(Outcome::Diverged {
-                    at_s: n as f64 / fs,
-                    value_hz: v,
-                });
-            }
-            n += 1;
+        if let Some(o) =
+            phase::<true, C, S>(core, &mut st, &mut dop, sink, &mut n, end, hold, guard, fs)?
+        {
+            return Ok(o);
         }
         ctl.report(n);
     }

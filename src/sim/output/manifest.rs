@@ -19,6 +19,17 @@ pub struct DesignInfo {
     pub toml: String,
 }
 
+impl DesignInfo {
+    /// The manifest's record of `design` (name, origin, full TOML text).
+    pub fn of(design: &crate::design::Design) -> Self {
+        DesignInfo {
+            name: design.name.clone(),
+            origin: design.origin.clone(),
+            toml: design.source_text.clone(),
+        }
+    }
+}
+
 /// The Doppler input of a run.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct DopplerInfo {
