@@ -24,7 +24,7 @@
 //! `pi^2 / sin^2(pi f/fs) = sum_k 1/(f/fs + k)^2` is the continuous `1/f^2` spectrum aliased
 //! by sampling.
 //!
-//! Integrators start at zero (MODEL.md section 4: noise integrators at zero at t = 0), so a
+//! Integrators start at zero (docs/model.md section 4: noise integrators at zero at t = 0), so a
 //! random walk starts at 0; differentiators start from a drawn history, so differenced noise is
 //! stationary from the first sample.
 

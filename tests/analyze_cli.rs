@@ -123,13 +123,13 @@ fn pulling_from_the_shipped_day() {
     let (dir, json) = analyze_json(&[]);
     let p = &json["doppler_pulling"];
     let d = p["delayed_hz"].as_f64().unwrap();
-    // MODEL.md: the locked laser follows the orbital Doppler with an RMS of about 29 MHz
+    // docs/model.md: the locked laser follows the orbital Doppler with an RMS of about 29 MHz
     // (time-domain), and PSD estimates give 28 to 42 MHz: an independent computation.
     assert!(d > 20e6 && d < 45e6, "{d}");
     // The wrap-around step of the undetrended FFT inflates it.
     assert!(p["delayed_with_wraparound_hz"].as_f64().unwrap() > 2.0 * d);
     // The PSD-based estimates (paper eq. 3 as written) depend on the resolution, but stay in
-    // the same tens of MHz (MODEL.md: 28 to 42 MHz for 2^19 down to 2^16 samples).
+    // the same tens of MHz (docs/model.md: 28 to 42 MHz for 2^19 down to 2^16 samples).
     let psd = p["psd"].as_array().unwrap();
     assert!(psd.len() >= 3, "{psd:?}");
     for q in psd {

@@ -92,7 +92,7 @@ fn short_user_file_takes_model_defaults() {
     assert_eq!(d.sim, g.sim);
     assert_eq!(d.economized_controller, None);
     assert_eq!(d.economized_controller_lti(), None);
-    // MODEL.md's numbers, stated independently of the presets.
+    // docs/model.md's numbers, stated independently of the presets.
     assert_eq!(
         (d.link.tau_s, d.repeater.ugf_hz, d.actuator.pole_hz),
         (1.8e-3, 35e3, 100e3)

@@ -1,4 +1,4 @@
-//! Discretisation: closed forms, structure, consistency, and the MODEL.md stages.
+//! Discretisation: closed forms, structure, consistency, and the docs/model.md stages.
 
 use armlock::filter::{warping_bound, Method, Process, System};
 use armlock::lti::Lti;
@@ -6,7 +6,7 @@ use num_complex::Complex64;
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
-/// A stage in the MODEL.md (Simulink) convention: `k prod(s + 2 pi z) / prod(s + 2 pi p)`, Hz.
+/// A stage in the docs/model.md (Simulink) convention: `k prod(s + 2 pi z) / prod(s + 2 pi p)`, Hz.
 fn zpk_hz(k: f64, zeros: &[f64], poles: &[f64]) -> Lti {
     let r = |v: &[f64]| {
         v.iter()
@@ -32,7 +32,7 @@ const STAGE3_P: [f64; 9] = [
     50.0, 105.0, 221.0, 463.0, 972.0, 2.04e3, 4.29e3, 9.01e3, 1.89e4,
 ];
 
-/// The master controller of MODEL.md Table II with stage 1's first pole at `p1` Hz (0.7 for
+/// The master controller of docs/model.md Table II with stage 1's first pole at `p1` Hz (0.7 for
 /// `grace-fo`); `with_stage3 = false` gives the economized controller.
 fn master(p1: f64, with_stage3: bool) -> Lti {
     let g1 = zpk_hz(1.0, &[0.1, 100.0], &[p1, 3.0]);
@@ -250,7 +250,7 @@ fn model_stages_match_continuous_within_warping_bounds() {
 #[test]
 fn report_discretisation_errors_up_to_the_upper_ugf() {
     // Printed for notes/readme-filter.md (run with --nocapture); asserts only the bound.
-    // Upper UGFs: hifi about 2.6 kHz, econ about 240 Hz (MODEL.md sections 2 and 4).
+    // Upper UGFs: hifi about 2.6 kHz, econ about 240 Hz (docs/model.md sections 2 and 4).
     let econ_loop = Lti::Product(vec![master(0.7, false), t_econ()]);
     for (name, lti, fs, top) in [
         ("master grace-fo @100k", master(0.7, true), 100e3, 2.6e3f64),
@@ -309,7 +309,7 @@ fn repeater_loop_crossing() {
     let fc = 0.5 * (lo + hi);
     let margin = 180.0 - l(fc).arg().to_degrees().abs();
     println!("repeater digital loop: |L| = 1 at {fc:.1} Hz, phase margin {margin:.2} deg");
-    // MODEL.md section 4: "crosses near 26 kHz with about 72 deg margin".
+    // docs/model.md section 4: "crosses near 26 kHz with about 72 deg margin".
     assert!((fc - 26e3).abs() < 1e3, "{fc}");
     assert!((margin - 72.0).abs() < 1.5, "{margin}");
 }

@@ -101,7 +101,7 @@ fn power_law_asds_match_their_specification_over_four_decades() {
     let kseg = 16;
     for (asd, e, stream) in [
         (1.0, -2, 0u64),
-        (40e3, -1, 1), // free-running laser, MODEL.md section 4
+        (40e3, -1, 1), // free-running laser, docs/model.md section 4
         (3.0, 0, 2),
         (43e-6, 1, 3), // phasemeter shot noise
         (1e-6, 2, 4),

@@ -1,4 +1,4 @@
-//! Noise budget: the paths in closed form, and MODEL.md's claim that the repeater residual
+//! Noise budget: the paths in closed form, and docs/model.md's claim that the repeater residual
 //! (about 1.1 Hz/sqrt(Hz) white, amplified by 1/|T_arm|) dominates near 1 to 3 Hz.
 
 mod response_common;

@@ -44,7 +44,7 @@ fn table2_growing_pair_near_1p6_mhz() {
     let ps = growing_poles(&lp, 6);
     assert_eq!(ps.count(), 2, "{ps:?}");
     let p = ps.poles[0];
-    // MODEL.md: a pair near 1.6 mHz, e-folding roughly 440 s ("several hundred").
+    // docs/model.md: a pair near 1.6 mHz, e-folding roughly 440 s ("several hundred").
     assert!(p.f_hz > 1.4e-3 && p.f_hz < 1.8e-3, "{p:?}");
     assert!(p.efold_s > 300.0 && p.efold_s < 600.0, "{p:?}");
     assert!(p.approx_valid);

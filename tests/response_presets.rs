@@ -1,6 +1,6 @@
 //! The presets from first principles (Table II typed in by hand, zpk convention), against
-//! the rounded numbers MODEL.md reports from an independent computation ("about ..."): the
-//! bands below are MODEL.md's roundings, not our output. Tight checks against an independent
+//! the rounded numbers docs/model.md reports from an independent computation ("about ..."): the
+//! bands below are docs/model.md's roundings, not our output. Tight checks against an independent
 //! numpy computation are in `response_fixtures.rs`.
 
 mod response_common;
@@ -49,7 +49,7 @@ fn grace_fo_figures_of_merit() {
     );
     within(m.peak_noise_enhancement.f, 490.0, 530.0, "near 510 Hz");
     assert_eq!(m.nulls_bridged, 4, "four nulls below the upper UGF");
-    // The controller's slope: about -0.9 at 200 Hz (MODEL.md), near -0.5 above 500 Hz.
+    // The controller's slope: about -0.9 at 200 Hz (docs/model.md), near -0.5 above 500 Hz.
     within(
         m.controller_slopes[0].slope,
         -0.95,
@@ -109,7 +109,7 @@ fn economized_loop_crossings_and_stage3_effect() {
     assert!(matches!(le.arm, Arm::Rational(_)));
     let m = stability_margins(&le, &MarginSettings::default());
     assert_eq!(m.crossings.len(), 2);
-    // MODEL.md: the economized loop's crossings are near 30 mHz and 240 Hz.
+    // docs/model.md: the economized loop's crossings are near 30 mHz and 240 Hz.
     within(m.crossings[0].f, 0.027, 0.033, "econ lower UGF");
     within(m.crossings[1].f, 220.0, 260.0, "econ upper UGF");
     let v = nyquist(&le, &frequency_grid(&MarginSettings::default().grid, &[])).unwrap();

@@ -1,6 +1,6 @@
 //! The shipped Doppler day through the economized model: the series input is read exactly,
 //! a run longer than the data is refused, and the lock transient at 1400 s into the day is
-//! of the size MODEL.md section 4 reports (about 80 MHz).
+//! of the size docs/model.md section 4 reports (about 80 MHz).
 
 mod sim_common;
 use armlock::link::doppler::shipped_day;
@@ -71,9 +71,9 @@ fn shipped_day_lock_transient_and_series_input() {
         w.peak / 1e6,
         w.peak_t
     );
-    // MODEL.md: "about 80 MHz, the paper's figure, when locking about 1400 s into the day".
+    // docs/model.md: "about 80 MHz, the paper's figure, when locking about 1400 s into the day".
     assert!((60e6..100e6).contains(&w.peak), "peak {} MHz", w.peak / 1e6);
-    // The transient depends on the Doppler rate at the lock: MODEL.md saw 40 to 270 MHz
+    // The transient depends on the Doppler rate at the lock: docs/model.md saw 40 to 270 MHz
     // across one orbit (about 5650 s).
     let mut peaks = vec![];
     for k in 0..6 {

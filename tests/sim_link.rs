@@ -124,12 +124,12 @@ fn repeater_loop_digital_crossing_matches_the_closed_form() {
     let (f, m) = sim.discrete_loop().repeater_crossing().unwrap();
     assert!((f - lo).abs() < 1e-6 * lo, "{f} vs {lo}");
     assert!((m - pm).abs() < 1e-6, "{m} vs {pm}");
-    // MODEL.md: "crosses near 26 kHz with about 72 deg margin".
+    // docs/model.md: "crosses near 26 kHz with about 72 deg margin".
     assert!(
         (25e3..27e3).contains(&f) && (70.0..74.0).contains(&m),
         "{f} Hz {m} deg"
     );
-    // An extra sample of delay in this loop makes it unstable (MODEL.md): z^-1 at the
+    // An extra sample of delay in this loop makes it unstable (docs/model.md): z^-1 at the
     // crossing costs 360 f / fs = 92 deg > 72 deg.
     assert!(360.0 * f / fs > m);
 }

@@ -102,7 +102,7 @@ fn open_loop_sources_match_their_specification_over_four_decades() {
     check_noise("repeater laser (residual)", &f, &p, k, fs, 1.0, 1e4, &|f| {
         laser.asd(f) * s(f)
     });
-    // The residual is white at about 40 kHz / 35 kHz = 1.1 Hz/rtHz (MODEL.md section 3).
+    // The residual is white at about 40 kHz / 35 kHz = 1.1 Hz/rtHz (docs/model.md section 3).
     assert!((s(10.0) * laser.asd(10.0) - 40.0 / 35.0).abs() < 0.01);
     cfg.sources = Sources {
         repeater_shot: true,
@@ -203,7 +203,7 @@ fn closed_loop_suppression_matches_the_discrete_loop_within_1_db() {
 
 #[test]
 fn the_two_models_agree_below_10_hz_to_the_stage_3_level() {
-    // MODEL.md section 4: dropping stage 3 changes the loop by up to about 0.7 dB below
+    // docs/model.md section 4: dropping stage 3 changes the loop by up to about 0.7 dB below
     // 10 Hz. Checked on the discrete loops both models realise (the simulations match
     // those to < 1 dB above), 0.1 to 10 Hz.
     let h = Simulation::new(&preset("grace-fo", Model::Hifi, 1.0)).unwrap();
@@ -216,7 +216,7 @@ fn the_two_models_agree_below_10_hz_to_the_stage_3_level() {
     }
     assert!(
         (0.4..1.0).contains(&worst),
-        "max |difference| {worst:.2} dB, MODEL.md: about 0.7"
+        "max |difference| {worst:.2} dB, docs/model.md: about 0.7"
     );
 }
 
@@ -235,7 +235,7 @@ fn hifi_locked_noise_matches_the_budget_and_the_repeater_dominates_near_2_hz() {
             + (p.master_shot.norm_sqr() + p.repeater_shot.norm_sqr()) * s2)
             .sqrt()
     };
-    // The repeater's residual dominates near 1 to 3 Hz (MODEL.md section 3).
+    // The repeater's residual dominates near 1 to 3 Hz (docs/model.md section 3).
     for f in [1.0, 1.5, 2.0, 3.0] {
         let p = dl.paths(f);
         assert!(p.repeater_laser.norm() > p.master_laser.norm(), "{f} Hz");

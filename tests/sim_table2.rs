@@ -1,5 +1,5 @@
 //! `table2` (Table II read literally) is closed-loop unstable: a complex pair of poles near
-//! 1.6 mHz grows with an e-folding time of roughly 440 s (MODEL.md section 2). A 10 ks
+//! 1.6 mHz grows with an e-folding time of roughly 440 s (docs/model.md section 2). A 10 ks
 //! economized run must grow at that rate and be stopped by the guard rail; `grace-fo`
 //! stays bounded.
 
@@ -66,7 +66,7 @@ fn closed_loop_pole(cfg: &SimConfig, s0: Complex64) -> Complex64 {
 fn table2_grows_as_its_unstable_pole_predicts_and_the_guard_stops_it() {
     let cfg = preset("table2", Model::Econ, 10_000.0);
     assert!(cfg.stability_warning().unwrap().is_some());
-    // The seed is MODEL.md's rounded figure; Newton finds the exact root.
+    // The seed is docs/model.md's rounded figure; Newton finds the exact root.
     let p = closed_loop_pole(
         &cfg,
         Complex64::new(1.0 / 440.0, 2.0 * std::f64::consts::PI * 1.6e-3),

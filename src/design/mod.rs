@@ -15,7 +15,7 @@
 //!
 //! # Stage conventions (frequencies in Hz, `w = 2 pi f`)
 //! - `type = "gain"`: `H(s) = k`.
-//! - `type = "zpk"`, `convention = "zpk"` (the default, MODEL.md's reading of Table II):
+//! - `type = "zpk"`, `convention = "zpk"` (the default, docs/model.md's reading of Table II):
 //!   `H(s) = k * prod(s + w_z) / prod(s + w_p)`: roots at `-w_z`, `-w_p`, leaf gain `k`.
 //! - `type = "zpk"`, `convention = "dc-normalized"`:
 //!   `H(s) = k * prod(1 + s/w_z) / prod(1 + s/w_p)`, so `H(0) = k`: the same roots with leaf
@@ -223,7 +223,7 @@ impl Stage {
     }
 }
 
-/// The economized model's round-trip arm (MODEL.md section 4):
+/// The economized model's round-trip arm (docs/model.md section 4):
 /// `T_econ(s) = s tau (1 + s/w_z) / prod(1 + s/w_p)`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]

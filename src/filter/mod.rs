@@ -55,7 +55,7 @@ use std::f64::consts::PI;
 ///
 /// Recommended uses (see the crate README section "filter"):
 /// - [`Method::Bilinear`] for integrators whose in-band gain matters (the repeater's
-///   `2 pi 35 kHz / s` at 100 kHz, MODEL.md section 4) and for poles above Nyquist
+///   `2 pi 35 kHz / s` at 100 kHz, docs/model.md section 4) and for poles above Nyquist
 ///   (the 100 kHz actuator pole at 100 kHz sampling);
 /// - [`Method::BilinearPrewarp`] for controllers with corner frequencies (the master
 ///   controller): every corner below Nyquist lands exactly; roots at the origin and roots

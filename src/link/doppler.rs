@@ -1,4 +1,4 @@
-//! The paper's Doppler chain (MODEL.md section 5): ranging data to a 10 Hz one-way Doppler.
+//! The paper's Doppler chain (docs/model.md section 5): ranging data to a 10 Hz one-way Doppler.
 //!
 //! 1. range → range rate by finite difference, each difference assigned to the **midpoint** of
 //!    its interval (so no half-sample lag); range-rate data skip this step;

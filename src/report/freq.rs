@@ -1,6 +1,6 @@
 //! Part 1 of the reproduction: the frequency-domain analysis of the default design and of the
 //! literal `table2`, the Bode and Nyquist figures (the paper's Figures 1 and 2) and the
-//! figure-of-merit claims (MODEL.md section 2).
+//! figure-of-merit claims (docs/model.md section 2).
 
 use super::page::{Claim, Figure, Verdict};
 use super::{fmt_num, unavailable_claim};
@@ -251,7 +251,7 @@ pub fn summary(fr: &FreqResults) -> Result<Value> {
     }))
 }
 
-/// The figures of merit of MODEL.md section 2, against the paper's claims.
+/// The figures of merit of docs/model.md section 2, against the paper's claims.
 pub fn claims(fr: &FreqResults) -> Vec<Claim> {
     let m = &fr.analysis.delayed.margins;
     let name = &fr.design.name;
@@ -282,7 +282,7 @@ pub fn claims(fr: &FreqResults) -> Vec<Claim> {
         ours: format!("{} dB at {} Hz", fmt_num(pk.db), fmt_num(pk.f)),
         verdict: Verdict::judge(50.0, pk.db, 0.1),
         note: format!(
-            "max |L| in {}-{} Hz; {} dB above the paper's number (MODEL.md: the paper's text and Table II disagree)",
+            "max |L| in {}-{} Hz; {} dB above the paper's number (docs/model.md: the paper's text and Table II disagree)",
             m.band.0,
             m.band.1,
             fmt_num(pk.db - 50.0)
@@ -431,7 +431,7 @@ pub fn claims(fr: &FreqResults) -> Vec<Claim> {
         paper: "gain-limited everywhere".into(),
         ours: format!("dominant source: {dom}"),
         verdict: if gain_limited { Verdict::Agrees } else { Verdict::Differs },
-        note: "noise budget of the high-fidelity loop (MODEL.md section 3): where the loop gain is highest, the repeater's residual noise through G/(1+L) exceeds the gain limit".into(),
+        note: "noise budget of the high-fidelity loop (docs/model.md section 3): where the loop gain is highest, the repeater's residual noise through G/(1+L) exceeds the gain limit".into(),
     });
     out
 }

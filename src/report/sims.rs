@@ -39,7 +39,7 @@ pub struct RunPlan {
     pub seed: u64,
     /// Rate of the slow saved series (Hz).
     pub saved_rate_hz: f64,
-    /// An extra lock time in the ensemble (s into the data): where MODEL.md reports the
+    /// An extra lock time in the ensemble (s into the data): where docs/model.md reports the
     /// paper's ~80 MHz transient.
     pub paper_lock_s: f64,
 }
@@ -1178,7 +1178,7 @@ pub fn claims(s: &SimResults, n: &SimNumbers) -> Vec<Claim> {
     let ma = s.model_agreement;
     out.push(Claim {
         quantity: "economized vs high-fidelity model below 10 Hz".into(),
-        paper: "the models agree (MODEL.md: to about 0.7 dB and 14 deg)".into(),
+        paper: "the models agree (docs/model.md: to about 0.7 dB and 14 deg)".into(),
         ours: format!(
             "discrete closed loops |1/(1+L)| differ by at most {} dB (at {} Hz) and {} deg (at {} Hz), {}-{} Hz",
             fmt_num(ma.max_db.0),
@@ -1194,7 +1194,7 @@ pub fn claims(s: &SimResults, n: &SimNumbers) -> Vec<Claim> {
             Verdict::Differs
         },
         note: format!(
-            "the loops as simulated (discrete sections, whole-sample delays), {} log-spaced points; MODEL.md: dropping stage 3 changes the loop by up to about 0.7 dB and 14 deg below 10 Hz (agreement: within 1.5x of that). In the time domain, with all sources on, the locked ASD ratio econ/hifi is {} ({} dB) over {} bins in 0.1-3 Hz: not the models' agreement, because the economized model has no repeater and so lacks the repeater residual that dominates the high-fidelity locked noise near 1-3 Hz (noise budget); there it sits on the gain limit, below the high-fidelity model",
+            "the loops as simulated (discrete sections, whole-sample delays), {} log-spaced points; docs/model.md: dropping stage 3 changes the loop by up to about 0.7 dB and 14 deg below 10 Hz (agreement: within 1.5x of that). In the time domain, with all sources on, the locked ASD ratio econ/hifi is {} ({} dB) over {} bins in 0.1-3 Hz: not the models' agreement, because the economized model has no repeater and so lacks the repeater residual that dominates the high-fidelity locked noise near 1-3 Hz (noise budget); there it sits on the gain limit, below the high-fidelity model",
             ma.points,
             fmt_num(r),
             fmt_num(20.0 * r.log10()),
@@ -1233,7 +1233,7 @@ pub fn claims(s: &SimResults, n: &SimNumbers) -> Vec<Claim> {
         } else {
             Verdict::Qualitative
         },
-        note: "the literal Table II is unstable (MODEL.md section 2)".into(),
+        note: "the literal Table II is unstable (docs/model.md section 2)".into(),
     });
     out
 }

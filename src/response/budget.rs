@@ -1,4 +1,4 @@
-//! The noise budget (MODEL.md section 3): the locked master laser's frequency noise as the
+//! The noise budget (docs/model.md section 3): the locked master laser's frequency noise as the
 //! sum of each source through its own path, for the high-fidelity loop with its repeater.
 //!
 //! **Paths**, derived from the sign convention (phasemeter = local - incoming + shot,
@@ -43,9 +43,9 @@ impl PowerLaw {
 /// What the budget needs besides the loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BudgetInputs {
-    /// Free-running laser noise (each laser, Hz/sqrt(Hz)); MODEL.md: 40 kHz/sqrt(Hz) / f.
+    /// Free-running laser noise (each laser, Hz/sqrt(Hz)); docs/model.md: 40 kHz/sqrt(Hz) / f.
     pub laser: Option<PowerLaw>,
-    /// Shot noise of each phasemeter (Hz/sqrt(Hz)); MODEL.md: 43 uHz/sqrt(Hz) * f.
+    /// Shot noise of each phasemeter (Hz/sqrt(Hz)); docs/model.md: 43 uHz/sqrt(Hz) * f.
     pub shot: Option<PowerLaw>,
     /// Repeater loop unity-gain frequency (Hz) of `G_r = 2 pi f_ugf / s`.
     pub repeater_ugf_hz: f64,
@@ -56,7 +56,7 @@ pub struct BudgetInputs {
 }
 
 impl Default for BudgetInputs {
-    /// MODEL.md's numbers.
+    /// docs/model.md's numbers.
     fn default() -> Self {
         BudgetInputs {
             laser: Some(PowerLaw {

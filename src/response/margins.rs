@@ -1,4 +1,4 @@
-//! Figures of merit of a loop (MODEL.md section 3), python-control's `stability_margins`
+//! Figures of merit of a loop (docs/model.md section 3), python-control's `stability_margins`
 //! extended to loops with many crossings.
 //!
 //! Every crossing is bracketed on the [`grid`](super::grid) and refined with Brent's method in

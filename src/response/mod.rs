@@ -1,4 +1,4 @@
-//! Exact-delay frequency-domain analysis of an arm-locking loop (MODEL.md sections 2 and 3).
+//! Exact-delay frequency-domain analysis of an arm-locking loop (docs/model.md sections 2 and 3).
 //!
 //! Everything here evaluates the delay exactly (`exp(-s tau)` as a complex exponential, never
 //! a Pade approximation), except [`poles`], which names the growing closed-loop poles of an
@@ -16,7 +16,7 @@
 //! - [`figures`]: Bode, Nyquist and budget figures;
 //! - [`analysis`]: all of it for a design (what `armlock analyze` shows).
 //!
-//! Sign convention (MODEL.md section 2): a phasemeter reads `local - incoming + shot`, the
+//! Sign convention (docs/model.md section 2): a phasemeter reads `local - incoming + shot`, the
 //! controller commands `-G(beat)`, so the loop is a negative-feedback loop with open loop
 //! `L = G * T_arm` and `T_arm = 1 - exp(-s tau)` for an ideal repeater.
 //!
@@ -63,7 +63,7 @@ pub enum Arm {
         /// Round-trip light time (s).
         tau: f64,
     },
-    /// A rational arm model, e.g. the economized `T_econ` (MODEL.md section 4).
+    /// A rational arm model, e.g. the economized `T_econ` (docs/model.md section 4).
     Rational(Lti),
     /// `T = 1`: for generic loops in tests (`L = G * exp(-s T_extra)`).
     Unity,
@@ -130,7 +130,7 @@ impl Loop {
         }
     }
 
-    /// The arm-locking loop of MODEL.md: `L = G (1 - exp(-s tau))`.
+    /// The arm-locking loop of docs/model.md: `L = G (1 - exp(-s tau))`.
     pub fn arm_locking(controller: Lti, tau: f64) -> Self {
         Loop::new(controller, Arm::Delay { tau })
     }

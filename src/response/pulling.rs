@@ -1,4 +1,4 @@
-//! The Doppler pulling estimate (paper eq. 3, MODEL.md section 3): how far the locked laser is
+//! The Doppler pulling estimate (paper eq. 3, docs/model.md section 3): how far the locked laser is
 //! pulled by the time-varying round-trip Doppler left in its error signal once the constant
 //! part (held from lock acquisition) is subtracted. The laser responds to an error `e` as
 //! `-G/(1+L) e`, so the pulling is the RMS of the Doppler through `G/(1+L)`.
@@ -68,7 +68,7 @@ fn power_law_segment(f0: f64, f1: f64, g0: f64, g1: f64) -> f64 {
 /// response (delay included) at every bin `k / (N dt)`.
 ///
 /// The mean is removed first: the constant part of the Doppler is what is subtracted from the
-/// error signal at lock acquisition (MODEL.md section 4), and any constant left over only
+/// error signal at lock acquisition (docs/model.md section 4), and any constant left over only
 /// drives the lock transient, since an AC-coupled controller has `G(0) = 0` (no steady
 /// response to a constant); eq. 3 estimates the pulling by the *fluctuating* Doppler. The
 /// DC bin is therefore excluded for every design. The FFT treats the series as periodic: a series

@@ -9,7 +9,7 @@ use num_complex::Complex64;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Which time-domain model (MODEL.md section 4).
+/// Which time-domain model (docs/model.md section 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Model {
     /// Master and repeater spacecraft, two-way link with whole-sample delays, 100 kHz.
@@ -136,7 +136,7 @@ impl DopplerInput {
     }
 }
 
-/// Everything a run needs. Build it with [`SimConfig::new`] (MODEL.md defaults) or
+/// Everything a run needs. Build it with [`SimConfig::new`] (docs/model.md defaults) or
 /// `SimConfig::from_design`, then adjust fields. All transfer functions are continuous
 /// ([`Lti`]); they are discretised once per [`super::Simulation`].
 #[derive(Debug, Clone)]
@@ -200,7 +200,7 @@ pub fn econ_arm(tau_s: f64) -> Lti {
 }
 
 impl SimConfig {
-    /// MODEL.md defaults for `model` with master controller `controller`: 100 kHz / 4 kHz,
+    /// docs/model.md defaults for `model` with master controller `controller`: 100 kHz / 4 kHz,
     /// 10 s, seed 0, lock at 5 ms, guard 5 GHz, every source on, no Doppler, tau 1.8 ms.
     pub fn new(model: Model, controller: Lti) -> Self {
         let tau_s = 1.8e-3;

@@ -2,7 +2,7 @@
 //! rate, whole-sample delays), and their continuous counterparts, for checking the time
 //! domain against the frequency domain.
 //!
-//! With the sign convention of MODEL.md section 2 (`command = -G(beat)`):
+//! With the sign convention of docs/model.md section 2 (`command = -G(beat)`):
 //! - repeater: open loop `L_r = A G_r`, tracking `R = L_r / (1 + L_r)` (repeater laser per
 //!   incoming light), suppression `1 / (1 + L_r)` (its free-running noise);
 //! - hifi master: `L = G_m A (1 - z^(-2T) R)` with `T` the one-way delay in samples;

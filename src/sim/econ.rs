@@ -1,4 +1,4 @@
-//! The economized model (MODEL.md section 4), 4 kHz.
+//! The economized model (docs/model.md section 4), 4 kHz.
 //!
 //! `beat = T_econ(nu_m) - 2 D(t) + shot` (the incoming light carries the round-trip Doppler
 //! and the beat is local minus incoming, as in the high-fidelity model), `nu_m = free +

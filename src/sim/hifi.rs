@@ -1,6 +1,6 @@
-//! The high-fidelity model (MODEL.md section 4), 100 kHz.
+//! The high-fidelity model (docs/model.md section 4), 100 kHz.
 //!
-//! Per sample (sign convention of MODEL.md section 2):
+//! Per sample (sign convention of docs/model.md section 2):
 //! - light arriving at the repeater `in_r = nu_m(t - T) + D(t)`, at the master
 //!   `in_m = nu_r(t - T) + D(t)`, with `T` the one-way delay in whole samples;
 //! - `beat = local laser - incoming + shot`, `command = -G(beat or error)`,
@@ -68,7 +68,7 @@ impl Hifi {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
         let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
-        // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (MODEL.md 4).
+        // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (docs/model.md 4).
         let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
         let act = System::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
         let (gm, gr, act) = (Block::new(gm), Block::new(gr), Block::new(act));

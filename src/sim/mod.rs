@@ -1,4 +1,4 @@
-//! Time-domain models of the arm-locked laser (MODEL.md section 4).
+//! Time-domain models of the arm-locked laser (docs/model.md section 4).
 //!
 //! - [`config`]: what a run needs ([`SimConfig`], [`Model`], [`Sources`], [`DopplerInput`]);
 //! - [`hifi`] / [`econ`]: the two models' sample loops;

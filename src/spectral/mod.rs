@@ -1,7 +1,7 @@
 //! Spectral densities: Welch averaged periodograms and LPSD (log-spaced frequencies with
 //! frequency-dependent segment length, Troebs & Heinzel 2006), plus multi-rate stitching.
 //!
-//! Conventions (MODEL.md section 1): spectra are **one-sided**; a white sequence of variance
+//! Conventions (docs/model.md section 1): spectra are **one-sided**; a white sequence of variance
 //! `sigma^2` at rate `fs` has PSD `2 sigma^2 / fs` and ASD `sqrt(2 sigma^2 / fs)`. The
 //! density normalisation is that of `scipy.signal.welch(..., scaling='density')`, the
 //! linear spectrum that of `scaling='spectrum'` (a sine of amplitude `A` peaks at

@@ -60,7 +60,7 @@ pub struct RunInfo {
     /// Requested duration, s.
     pub duration_requested_s: f64,
     pub doppler: DopplerInfo,
-    /// When the master loop closes, s (MODEL.md section 4: 5 ms).
+    /// When the master loop closes, s (docs/model.md section 4: 5 ms).
     pub lock_time_s: Option<f64>,
     /// The guard range on the lasers' frequency, Hz (a run leaving +-guard diverged).
     pub guard_hz: Option<f64>,
