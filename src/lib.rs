@@ -13,6 +13,8 @@
 //! - [`sim`]: the high-fidelity and economized time-domain models;
 //! - [`spectral`]: Welch and LPSD spectral densities;
 //! - [`plot`]: SVG/PNG figures with an embedded font;
+//! - [`system`]: one description of the physical system, built once from a design;
+//! - [`run`]: the library-level run API (what `armlock simulate` / `analyze` do);
 //! - [`report`]: the paper's reproduction.
 
 pub mod design;
@@ -24,7 +26,9 @@ pub mod noise;
 pub mod plot;
 pub mod report;
 pub mod response;
+pub mod run;
 pub mod sim;
 pub mod spectral;
+pub mod system;
 
 pub use error::{Error, Result};

@@ -60,6 +60,38 @@ pub fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
     StandardNormal.sample(rng)
 }
 
+/// A power-law noise specification: one-sided ASD `asd_at_1hz * (f / 1 Hz)^exponent`
+/// (unit/sqrt(Hz), e.g. Hz/sqrt(Hz) for frequency noise). The one spec type the design, the
+/// noise budget and the simulators share; [`PowerLaw::at_rate`] makes its generator.
+///
+/// ```
+/// use armlock::noise::PowerLaw;
+/// let laser = PowerLaw { asd_at_1hz: 40e3, exponent: -1 };
+/// assert_eq!(laser.asd(10.0), 4e3);
+/// assert_eq!(laser.at_rate(4e3).unwrap().exponent(), -1);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PowerLaw {
+    /// ASD at 1 Hz (>= 0).
+    pub asd_at_1hz: f64,
+    /// Exponent of `f`, one of -2..=2 (integrated or differentiated white noise).
+    pub exponent: i32,
+}
+
+impl PowerLaw {
+    /// The ASD at `f` Hz.
+    #[inline]
+    pub fn asd(&self, f: f64) -> f64 {
+        self.asd_at_1hz * f.powi(self.exponent)
+    }
+
+    /// Its generator at sample rate `fs` (an error for an exponent outside -2..=2, a negative
+    /// level or a bad rate).
+    pub fn at_rate(&self, fs: f64) -> Result<PowerLawNoise> {
+        PowerLawNoise::new(self.asd_at_1hz, self.exponent, fs)
+    }
+}
+
 /// Configuration of a power-law noise source with one-sided ASD `asd_at_1hz * f^exponent`
 /// (unit/sqrt(Hz), `f` in Hz) at sample rate `fs`.
 ///

@@ -1,13 +1,10 @@
 //! `armlock analyze`: the exact-delay frequency-domain analysis of a design.
 
-use anyhow::Context;
-use armlock::design::Design;
-use armlock::response::analysis::{add_doppler, analyze_design, delayed_loop, econ_loop};
-use armlock::response::figures::{bode_figure, budget_figure, nyquist_figure};
-use armlock::response::{db, frequency_grid, DesignAnalysis, Loop, LoopReport, MarginSettings};
+use armlock::response::{DesignAnalysis, LoopReport, MarginSettings};
+use armlock::run::{AnalyzeRequest, DopplerSource};
 use armlock::Error;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments.
 #[derive(clap::Args, Debug)]
@@ -63,105 +60,26 @@ fn settings(args: &Args) -> Result<MarginSettings, Error> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = Design::load(&args.design)?;
-    let settings = settings(&args)?;
-    let mut a = analyze_design(&design, &settings);
-    if !args.no_doppler {
-        let day = armlock::link::doppler::shipped_day_ref()?;
-        add_doppler(&mut a, &design, day, &settings)?;
-    }
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
-
-    let lp = delayed_loop(&design);
-    let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
-    write_file(&args.out.join("response.csv"), &response_csv(&lp, &grid))?;
-    let econ = econ_loop(&design);
-    let econ_grid = frequency_grid(&settings.grid, &[]);
-    if let Some(le) = &econ {
-        write_file(
-            &args.out.join("response_econ.csv"),
-            &response_csv(le, &econ_grid),
-        )?;
-    }
-    let name = &design.name;
-    bode_figure(
-        &lp,
-        &grid,
-        econ.as_ref().map(|le| (le, econ_grid.as_slice())),
-        &format!("{name}: open and closed loop (exact delay)"),
-    )
-    .save(&args.out, "bode")?;
-    nyquist_figure(&lp, &grid, &format!("{name}: Nyquist locus of L = G T_arm"))
-        .save(&args.out, "nyquist")?;
-    budget_figure(
-        &a.budget,
-        &format!("{name}: noise budget of the locked master laser"),
-    )
-    .save(&args.out, "budget")?;
-    write_file(&args.out.join("budget.csv"), &budget_csv(&a))?;
-    let json = serde_json::to_string_pretty(&a).context("serialising summary.json")?;
-    write_file(&args.out.join("summary.json"), &json)?;
-
+    let req = AnalyzeRequest {
+        design: args.design.as_str().into(),
+        overrides: Vec::new(),
+        doppler: if args.no_doppler {
+            DopplerSource::None
+        } else {
+            DopplerSource::Shipped
+        },
+        settings: settings(&args)?,
+        out: Some(args.out.clone()),
+        figures: true,
+    };
+    let r = armlock::run::analyze(&req)?;
     if args.json {
-        println!("{json}");
+        println!("{}", r.json);
     } else {
-        print!("{}", summary_text(&a));
+        print!("{}", summary_text(&r.analysis));
         println!("wrote {}", args.out.display());
     }
     Ok(())
-}
-
-fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
-    Ok(())
-}
-
-fn response_csv(lp: &Loop, grid: &[f64]) -> String {
-    let mut s = String::with_capacity(grid.len() * 200);
-    s.push_str(
-        "f_Hz,G_dB,G_deg,L_dB,L_deg,CL_dB,CL_deg,GCL_dB,GCL_deg\n\
-         # G controller; L = G*T open loop; CL = 1/(1+L) noise suppression; GCL = G/(1+L) \
-         response to a Doppler/sensing error; magnitudes in dB (20 log10), phases in degrees\n",
-    );
-    for p in lp.bode(grid) {
-        let _ = writeln!(
-            s,
-            "{:.12e},{:.9},{:.6},{:.9},{:.6},{:.9},{:.6},{:.9},{:.6}",
-            p.f,
-            db(p.g.norm()),
-            p.g.arg().to_degrees(),
-            db(p.l.norm()),
-            p.l.arg().to_degrees(),
-            db(p.closed.norm()),
-            p.closed.arg().to_degrees(),
-            db(p.controller_closed.norm()),
-            p.controller_closed.arg().to_degrees(),
-        );
-    }
-    s
-}
-
-fn budget_csv(a: &DesignAnalysis) -> String {
-    let b = &a.budget;
-    let mut s = String::from("f_Hz");
-    let names = armlock::response::NoiseBudget::NAMES;
-    let cols = b.columns();
-    for (n, c) in names.iter().zip(cols.iter()) {
-        if !c.is_empty() {
-            let _ = write!(s, ",{n}_Hz_per_rtHz");
-        }
-    }
-    s.push('\n');
-    for i in 0..b.f.len() {
-        let _ = write!(s, "{:.12e}", b.f[i]);
-        for c in cols.iter() {
-            if !c.is_empty() {
-                let _ = write!(s, ",{:.6e}", c[i]);
-            }
-        }
-        s.push('\n');
-    }
-    s
 }
 
 /// Frequency with a sensible unit.

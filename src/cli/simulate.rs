@@ -6,20 +6,15 @@
 //! saved is kept), 2 bad input, 130 interrupted by Ctrl-C (what was saved is kept).
 
 use anyhow::Context;
-use armlock::design::Design;
-use armlock::link::doppler::{load_doppler, ChainConfig};
-use armlock::sim::output::{
-    parse_seeds, run_ensemble, DesignInfo, DopplerInfo, Manifest, RunInfo, RunWriter, Saver,
-    WriterOptions,
-};
+use armlock::run::{self, DopplerSource, SimulatePlan, SimulateRequest};
+use armlock::sim::output::{parse_seeds, Manifest};
 use armlock::sim::sink::Control;
-use armlock::sim::{DopplerInput, Model, SimConfig, Simulation, Sources};
+use armlock::sim::Model;
 use armlock::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Which model.
@@ -143,99 +138,50 @@ fn install_ctrlc() {
     });
 }
 
-/// Everything shared by the seeds of one invocation.
-struct Plan {
-    sim: Simulation,
-    info: RunInfo,
-    save_rate: Option<f64>,
-    csv: bool,
+/// The typed request of these arguments.
+fn request(args: &Args) -> SimulateRequest {
+    SimulateRequest {
+        design: args.design.as_str().into(),
+        overrides: Vec::new(),
+        model: match args.model {
+            ModelArg::Hifi => Model::Hifi,
+            ModelArg::Econ => Model::Econ,
+        },
+        duration_s: args.duration,
+        seeds: match &args.seeds {
+            None => run::Seeds::One(args.seed),
+            Some(SeedList(v)) => run::Seeds::Ensemble(v.clone()),
+        },
+        doppler: match (&args.doppler, args.no_doppler) {
+            (_, true) => DopplerSource::None,
+            (Some(p), false) => DopplerSource::File(p.clone()),
+            (None, false) => DopplerSource::Shipped,
+        },
+        doppler_start_s: args.doppler_start,
+        no_laser_noise: args.no_laser_noise,
+        no_shot_noise: args.no_shot_noise,
+        master_noise_only: args.master_noise_only,
+        open_loop: args.open_loop,
+        guard_hz: args.guard,
+        save_rate: match args.save_rate {
+            None => run::SaveRate::Auto,
+            Some(SaveRate::Full) => run::SaveRate::Full,
+            Some(SaveRate::Hz(r)) => run::SaveRate::Hz(r),
+        },
+        csv: args.csv,
+        out: args.out.clone(),
+        command_line: std::env::args().collect(),
+    }
 }
 
 /// Runs `armlock simulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = Design::load(&args.design)?;
-    let model = match args.model {
-        ModelArg::Hifi => Model::Hifi,
-        ModelArg::Econ => Model::Econ,
-    };
-    let duration = args.duration.unwrap_or(match model {
-        Model::Hifi => 10.0,
-        Model::Econ => 10_000.0,
-    });
-    let mut cfg = SimConfig::from_design(&design, model, duration, args.seed)?;
-    let mut options = Vec::new();
-    if args.no_laser_noise {
-        cfg.sources.master_laser = false;
-        cfg.sources.repeater_laser = false;
-        options.push("no_laser_noise".to_string());
-    }
-    if args.no_shot_noise {
-        cfg.sources.master_shot = false;
-        cfg.sources.repeater_shot = false;
-        options.push("no_shot_noise".into());
-    }
-    if args.master_noise_only {
-        cfg.sources = Sources::MASTER_LASER;
-        options.push("master_noise_only".into());
-    }
-    if args.open_loop {
-        cfg.lock_time_s = f64::INFINITY;
-        options.push("open_loop".into());
-    }
-    if let Some(g) = args.guard {
-        cfg.guard_hz = g;
-    }
-    let doppler_source = if args.no_doppler {
-        cfg.doppler = DopplerInput::ZERO;
-        "none".to_string()
-    } else {
-        let series = load_doppler(args.doppler.as_deref(), &ChainConfig::default())?;
-        let source = series.source.clone();
-        cfg.doppler = DopplerInput::Series {
-            series: Arc::new(series),
-            start_s: args.doppler_start,
-        };
-        source
-    };
-    let save_rate = match args.save_rate {
-        Some(SaveRate::Full) => None,
-        Some(SaveRate::Hz(r)) => Some(r),
-        None if model == Model::Hifi && duration <= 10.0 => None,
-        None => Some(10.0),
-    };
-    // Bad rates fail here, before anything runs or is written.
-    Saver::new(cfg.fs, save_rate)?;
-    let sim = Simulation::new(&cfg)?;
-    match cfg.stability_warning() {
+    let plan = run::plan(&request(&args))?;
+    match plan.stability_warning() {
         Ok(Some(w)) => eprintln!("{w}"),
         Ok(None) => {}
         Err(e) => eprintln!("warning: could not judge the loop's stability: {e}"),
     }
-    let info = RunInfo {
-        command_line: std::env::args().collect(),
-        design: DesignInfo::of(&design),
-        model: model.name().to_string(),
-        seed: args.seed,
-        sample_rate_hz: cfg.fs,
-        duration_requested_s: duration,
-        doppler: DopplerInfo {
-            source: doppler_source,
-            start_s: if args.no_doppler {
-                0.0
-            } else {
-                args.doppler_start
-            },
-        },
-        lock_time_s: cfg.lock_time_s.is_finite().then_some(cfg.lock_time_s),
-        guard_hz: Some(cfg.guard_hz),
-        options,
-    };
-    let plan = Plan {
-        sim,
-        info,
-        save_rate,
-        csv: args.csv,
-    };
     install_ctrlc();
     match &args.seeds {
         None => single(&plan, args.seed, &args.out),
@@ -267,26 +213,9 @@ fn progress_message(done: u64, fs: f64, bar: &ProgressBar) -> String {
     )
 }
 
-/// Runs one seed into `dir` (the writer is created here, so each seed's output depends only
-/// on its seed and the plan).
-fn run_seed(plan: &Plan, seed: u64, dir: &Path, ctl: Control) -> armlock::Result<Manifest> {
-    let saver = Saver::new(plan.info.sample_rate_hz, plan.save_rate)?;
-    let info = RunInfo {
-        seed,
-        ..plan.info.clone()
-    };
-    let opts = WriterOptions {
-        csv: plan.csv,
-        ..Default::default()
-    };
-    let mut w = RunWriter::create(dir, info, saver, opts)?;
-    let result = plan.sim.run(seed, &mut w, ctl);
-    w.finish(&result)
-}
-
-fn single(plan: &Plan, seed: u64, out: &Path) -> anyhow::Result<()> {
-    let fs = plan.info.sample_rate_hz;
-    let bar = progress_bar(plan.sim.config().samples());
+fn single(plan: &SimulatePlan, seed: u64, out: &Path) -> anyhow::Result<()> {
+    let fs = plan.sample_rate_hz();
+    let bar = progress_bar(plan.samples_per_seed());
     let report = |done: u64| {
         if let Some(b) = &bar {
             b.set_position(done);
@@ -297,7 +226,8 @@ fn single(plan: &Plan, seed: u64, out: &Path) -> anyhow::Result<()> {
         stop: Some(&STOP),
         progress: Some(&report),
     };
-    let m = run_seed(plan, seed, out, ctl)
+    let m = plan
+        .run_seed(seed, out, ctl)
         .with_context(|| format!("writing the run to {}", out.display()))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -306,37 +236,29 @@ fn single(plan: &Plan, seed: u64, out: &Path) -> anyhow::Result<()> {
     finish_status(&[(&m, out)])
 }
 
-fn ensemble(plan: &Plan, seeds: &[u64], out: &Path) -> anyhow::Result<()> {
-    let per_seed = plan.sim.config().samples();
-    let bar = progress_bar(per_seed * seeds.len() as u64);
-    let total = AtomicU64::new(0);
-    let fs = plan.info.sample_rate_hz;
+fn ensemble(plan: &SimulatePlan, seeds: &[u64], out: &Path) -> anyhow::Result<()> {
+    let bar = progress_bar(plan.samples_per_seed() * seeds.len() as u64);
+    let fs = plan.sample_rate_hz();
     let started = Instant::now();
-    let ens = run_ensemble(out, seeds, |seed, dir| {
-        let last = AtomicU64::new(0);
-        let report = |done: u64| {
-            let prev = last.swap(done, Ordering::Relaxed);
-            let t = total.fetch_add(done - prev, Ordering::Relaxed) + done - prev;
-            if let Some(b) = &bar {
-                b.set_position(t);
-                b.set_message(progress_message(t, fs, b));
-            }
-        };
-        let ctl = Control {
-            stop: Some(&STOP),
-            progress: Some(&report),
-        };
-        run_seed(plan, seed, dir, ctl)
-    })?;
+    let report = |t: u64| {
+        if let Some(b) = &bar {
+            b.set_position(t);
+            b.set_message(progress_message(t, fs, b));
+        }
+    };
+    let ctl = Control {
+        stop: Some(&STOP),
+        progress: Some(&report),
+    };
+    let summary = plan.run(out, ctl)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let mut manifests = Vec::new();
-    for r in &ens.runs {
-        let dir = out.join(&r.dir);
-        match Manifest::read(&dir.join("manifest.json")) {
-            Ok(m) => manifests.push((m, dir)),
-            Err(e) => eprintln!("seed {}: {} ({e})", r.seed, r.status),
+    for r in summary.runs {
+        match r.manifest {
+            Ok(m) => manifests.push((m, r.dir)),
+            Err(e) => eprintln!("seed {}: {e}", r.seed),
         }
     }
     println!(

@@ -36,6 +36,7 @@ mod schema;
 pub use expr::{is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_POWER};
 
 use crate::lti::Lti;
+pub use crate::noise::PowerLaw;
 use crate::{Error, Result};
 use num_complex::Complex64;
 use serde::Deserialize;
@@ -290,27 +291,26 @@ impl Default for Actuator {
     }
 }
 
-/// A power-law noise source: one-sided ASD `asd_at_1hz * (f / 1 Hz)^exponent`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A noise source of a design: a power law ([`PowerLaw`]) and whether the models include it.
+/// In a design file it is one flat table `{ asd_at_1hz, exponent, enabled = true }`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "schema::RawNoiseSource")]
 pub struct NoiseSource {
-    /// ASD at 1 Hz (> 0), in Hz/sqrt(Hz) for frequency noise.
-    pub asd_at_1hz: f64,
-    /// Power-law exponent of the ASD, one of -2, -1, 0, 1, 2.
-    pub exponent: i32,
+    /// The ASD (`asd_at_1hz > 0`, in Hz/sqrt(Hz) for frequency noise; exponent in -2..=2).
+    pub law: PowerLaw,
     /// Whether the models include it.
-    #[serde(default = "yes")]
     pub enabled: bool,
 }
 
-fn yes() -> bool {
-    true
-}
-
 impl NoiseSource {
+    /// The power law if the source is enabled.
+    pub fn active(&self) -> Option<PowerLaw> {
+        self.enabled.then_some(self.law)
+    }
+
     /// The ASD at `f` Hz (whether or not the source is enabled).
     pub fn asd(&self, f: f64) -> f64 {
-        self.asd_at_1hz * f.powi(self.exponent)
+        self.law.asd(f)
     }
 }
 
@@ -325,18 +325,18 @@ pub struct Noise {
 }
 
 impl Default for Noise {
+    /// docs/model.md's levels, both enabled: the only place these numbers are written.
     fn default() -> Self {
+        let on = |asd_at_1hz, exponent| NoiseSource {
+            law: PowerLaw {
+                asd_at_1hz,
+                exponent,
+            },
+            enabled: true,
+        };
         Noise {
-            laser: NoiseSource {
-                asd_at_1hz: 40e3,
-                exponent: -1,
-                enabled: true,
-            },
-            shot: NoiseSource {
-                asd_at_1hz: 43e-6,
-                exponent: 1,
-                enabled: true,
-            },
+            laser: on(40e3, -1),
+            shot: on(43e-6, 1),
         }
     }
 }
@@ -488,8 +488,8 @@ impl Design {
             let _ = writeln!(
                 o,
                 "noise.{n}: {} /sqrt(Hz) at 1 Hz, ~ f^{}{}",
-                src.asd_at_1hz,
-                src.exponent,
+                src.law.asd_at_1hz,
+                src.law.exponent,
                 if src.enabled { "" } else { " (disabled)" }
             );
         }
@@ -534,35 +534,19 @@ impl Design {
             .map(|e| e.to_lti(self).unwrap_or_else(|e| panic!("{e}")))
     }
 
-    /// The economized arm `T_econ(s) = s tau (1 + s/w_z) / prod(1 + s/w_p)`.
+    /// The economized arm `T_econ(s)` ([`crate::system::economized_arm`]).
     pub fn econ_arm_lti(&self) -> Lti {
-        let e = &self.link.economized;
-        let wz = 2.0 * PI * e.zero_hz;
-        let wp: Vec<f64> = e.poles_hz.iter().map(|p| 2.0 * PI * p).collect();
-        Lti::Zpk {
-            k: self.link.tau_s * wp.iter().product::<f64>() / wz,
-            zeros: vec![Complex64::new(0.0, 0.0), Complex64::new(-wz, 0.0)],
-            poles: wp.iter().map(|w| Complex64::new(-w, 0.0)).collect(),
-        }
+        crate::system::economized_arm(&self.link.economized, self.link.tau_s)
     }
 
-    /// The repeater's controller `2 pi ugf / s`.
+    /// The repeater's controller `2 pi ugf / s` ([`crate::system::repeater_controller`]).
     pub fn repeater_controller_lti(&self) -> Lti {
-        Lti::Zpk {
-            k: 2.0 * PI * self.repeater.ugf_hz,
-            zeros: vec![],
-            poles: vec![Complex64::new(0.0, 0.0)],
-        }
+        crate::system::repeater_controller(self.repeater.ugf_hz)
     }
 
-    /// The actuator `1/(1 + s/w_p)` (unity DC gain).
+    /// The actuator `1/(1 + s/w_p)` ([`crate::system::actuator`]).
     pub fn actuator_lti(&self) -> Lti {
-        let w = 2.0 * PI * self.actuator.pole_hz;
-        Lti::Zpk {
-            k: w,
-            zeros: vec![],
-            poles: vec![Complex64::new(-w, 0.0)],
-        }
+        crate::system::actuator(self.actuator.pole_hz)
     }
 }
 

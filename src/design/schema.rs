@@ -91,6 +91,32 @@ struct RawBranch {
     poles_hz: Vec<Root>,
 }
 
+/// A noise source as written (one flat table); validated by `Validator::noise`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawNoiseSource {
+    asd_at_1hz: f64,
+    exponent: i32,
+    #[serde(default = "yes")]
+    enabled: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl From<RawNoiseSource> for NoiseSource {
+    fn from(r: RawNoiseSource) -> Self {
+        NoiseSource {
+            law: crate::noise::PowerLaw {
+                asd_at_1hz: r.asd_at_1hz,
+                exponent: r.exponent,
+            },
+            enabled: r.enabled,
+        }
+    }
+}
+
 fn one() -> f64 {
     1.0
 }
@@ -452,6 +478,7 @@ impl Validator<'_> {
     }
 
     fn noise(&self, path: &str, n: &NoiseSource) -> Result<()> {
+        let n = &n.law;
         self.positive(&format!("{path}.asd_at_1hz"), n.asd_at_1hz)?;
         if !(-2..=2).contains(&n.exponent) {
             return Err(self.err(

@@ -2,14 +2,15 @@
 //! states one) with every figure of merit, the Nyquist verdict, the growing poles of an
 //! unstable loop and the noise budget. This is what `armlock analyze` prints and writes.
 
-use super::budget::{noise_budget, BudgetInputs, NoiseBudget, PowerLaw};
+use super::budget::{noise_budget, BudgetInputs, NoiseBudget};
 use super::grid::frequency_grid;
 use super::margins::{margins_on_grid, MarginSettings, Margins};
 use super::nyquist::{nyquist, NyquistVerdict};
 use super::poles::{growing_poles, PoleSearch};
 use super::pulling::{pulling_from_psd, pulling_from_series, pulling_from_series_detrended};
-use super::{Arm, Loop};
-use crate::design::{Design, NoiseSource};
+use super::Loop;
+use crate::design::Design;
+use crate::system::System;
 use crate::link::DopplerSeries;
 use serde::Serialize;
 
@@ -137,10 +138,15 @@ pub struct PsdPulling {
 /// loops, and from Welch PSDs of the round-trip Doppler with segments of 2^16 to 2^19
 /// samples (those that fit at least twice), by [`crate::link::doppler::doppler_asd`].
 pub fn pulling_report(d: &Design, day: &DopplerSeries) -> crate::Result<PullingReport> {
+    pulling_report_of(&system(d), day)
+}
+
+/// [`pulling_report`] of a built [`System`].
+pub fn pulling_report_of(sys: &System, day: &DopplerSeries) -> crate::Result<PullingReport> {
     use rayon::prelude::*;
     let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
-    let lp = delayed_loop(d);
-    let econ = econ_loop(d);
+    let lp = sys.delayed_loop();
+    let econ = sys.econ_loop();
     // Each estimate is independent (a day-long FFT or a Welch PSD): run them side by side.
     let psd = (16..=19)
         .map(|k| 1usize << k)
@@ -196,15 +202,25 @@ pub fn add_doppler(
     day: &DopplerSeries,
     settings: &MarginSettings,
 ) -> crate::Result<()> {
+    add_doppler_of(a, &system(d), day, settings)
+}
+
+/// [`add_doppler`] for a built [`System`].
+pub fn add_doppler_of(
+    a: &mut DesignAnalysis,
+    sys: &System,
+    day: &DopplerSeries,
+    settings: &MarginSettings,
+) -> crate::Result<()> {
     let x: Vec<f64> = day.one_way_hz.iter().map(|v| 2.0 * v).collect();
     let (report, asd) = rayon::join(
-        || pulling_report(d, day),
+        || pulling_report_of(sys, day),
         || crate::link::doppler::doppler_asd(&x, day.dt, None),
     );
     a.doppler_pulling = Some(report?);
-    let mut inputs = budget_inputs(d);
+    let mut inputs = sys.budget_inputs();
     inputs.doppler = Some(asd?);
-    let lp = delayed_loop(d);
+    let lp = sys.delayed_loop();
     let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
     a.budget = noise_budget(&lp, &inputs, &grid);
     a.budget_dominant = dominant_sources(&a.budget);
@@ -223,48 +239,49 @@ fn dominant_sources(budget: &NoiseBudget) -> Vec<(f64, String, f64)> {
         .collect()
 }
 
-/// The delayed loop of a design.
+/// The delayed loop of a design ([`System::delayed_loop`]).
+///
+/// # Panics
+/// As [`Design::controller_lti`] (a design whose expressions name a missing stage).
 pub fn delayed_loop(d: &Design) -> Loop {
-    Loop::arm_locking(d.controller_lti(), d.link.tau_s)
+    system(d).delayed_loop()
 }
 
-/// The economized loop of a design, if it has an economized controller.
+/// The economized loop of a design, if it has an economized controller
+/// ([`System::econ_loop`]).
 pub fn econ_loop(d: &Design) -> Option<Loop> {
-    d.economized_controller_lti()
-        .map(|g| Loop::new(g, Arm::Rational(d.econ_arm_lti())))
+    system(d).econ_loop()
 }
 
-fn power_law(n: &NoiseSource) -> Option<PowerLaw> {
-    n.enabled.then_some(PowerLaw {
-        asd_at_1hz: n.asd_at_1hz,
-        exponent: n.exponent as f64,
-    })
-}
-
-/// The budget inputs of a design (no Doppler ASD).
+/// The budget inputs of a design, no Doppler ASD ([`System::budget_inputs`]).
 pub fn budget_inputs(d: &Design) -> BudgetInputs {
-    BudgetInputs {
-        laser: power_law(&d.noise.laser),
-        shot: power_law(&d.noise.shot),
-        repeater_ugf_hz: d.repeater.ugf_hz,
-        actuator_pole_hz: d.actuator.pole_hz,
-        doppler: None,
-    }
+    system(d).budget_inputs()
+}
+
+/// The system of a parsed design; [`Design::from_toml_str`] checked what could fail.
+fn system(d: &Design) -> System {
+    System::from_design(d).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Analyses a design: both loops, the budget, with `settings`.
 pub fn analyze_design(d: &Design, settings: &MarginSettings) -> DesignAnalysis {
-    let lp = delayed_loop(d);
+    analyze_system(&system(d), settings)
+}
+
+/// [`analyze_design`] of a built [`System`].
+pub fn analyze_system(sys: &System, settings: &MarginSettings) -> DesignAnalysis {
+    let d = &sys.design;
+    let lp = sys.delayed_loop();
     let delayed = analyze_loop(
         "delayed",
         &format!(
             "L = G_m * (1 - exp(-s tau)), tau = {} s, exact delay",
-            d.link.tau_s
+            sys.arm().round_trip_s
         ),
         &lp,
         settings,
     );
-    let econ = econ_loop(d).map(|le| {
+    let econ = sys.econ_loop().map(|le| {
         analyze_loop(
             "econ",
             "L = G_econ * T_econ (rational economized arm)",
@@ -273,12 +290,12 @@ pub fn analyze_design(d: &Design, settings: &MarginSettings) -> DesignAnalysis {
         )
     });
     let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
-    let budget = noise_budget(&lp, &budget_inputs(d), &grid);
+    let budget = noise_budget(&lp, &sys.budget_inputs(), &grid);
     let budget_dominant = dominant_sources(&budget);
     DesignAnalysis {
         design: d.name.clone(),
         origin: d.origin.clone(),
-        tau_s: d.link.tau_s,
+        tau_s: sys.arm().round_trip_s,
         delayed,
         econ,
         budget,

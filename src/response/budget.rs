@@ -24,21 +24,7 @@ use num_complex::Complex64;
 use serde::Serialize;
 use std::f64::consts::PI;
 
-/// An amplitude spectral density `asd_at_1hz * f^exponent` (unit/sqrt(Hz)).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct PowerLaw {
-    /// ASD at 1 Hz.
-    pub asd_at_1hz: f64,
-    /// Exponent of `f` (e.g. -1 for a random walk of frequency, +1 for white phase).
-    pub exponent: f64,
-}
-
-impl PowerLaw {
-    /// The ASD at `f` Hz.
-    pub fn at(&self, f: f64) -> f64 {
-        self.asd_at_1hz * f.powf(self.exponent)
-    }
-}
+pub use crate::noise::PowerLaw;
 
 /// What the budget needs besides the loop.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,19 +42,14 @@ pub struct BudgetInputs {
 }
 
 impl Default for BudgetInputs {
-    /// docs/model.md's numbers.
+    /// The design sections' defaults (docs/model.md's numbers).
     fn default() -> Self {
+        let noise = crate::design::Noise::default();
         BudgetInputs {
-            laser: Some(PowerLaw {
-                asd_at_1hz: 40e3,
-                exponent: -1.0,
-            }),
-            shot: Some(PowerLaw {
-                asd_at_1hz: 43e-6,
-                exponent: 1.0,
-            }),
-            repeater_ugf_hz: 35e3,
-            actuator_pole_hz: 100e3,
+            laser: noise.laser.active(),
+            shot: noise.shot.active(),
+            repeater_ugf_hz: crate::design::Repeater::default().ugf_hz,
+            actuator_pole_hz: crate::design::Actuator::default().pole_hz,
             doppler: None,
         }
     }
@@ -170,8 +151,8 @@ pub fn noise_budget(lp: &Loop, inputs: &BudgetInputs, f: &[f64]) -> NoiseBudget 
         let a = 1.0 / (1.0 + s / (2.0 * PI * inputs.actuator_pole_hz));
         let rep_cl = (1.0 / (1.0 + gr * a)).norm();
         let rep_c = (gr * a / (1.0 + gr * a)).norm();
-        let laser = inputs.laser.map_or(0.0, |l| l.at(fi));
-        let shot = inputs.shot.map_or(0.0, |l| l.at(fi));
+        let laser = inputs.laser.map_or(0.0, |l| l.asd(fi));
+        let shot = inputs.shot.map_or(0.0, |l| l.asd(fi));
         let gcl = p.controller_closed.norm();
         let ml = p.closed.norm() * laser;
         let rr = gcl * rep_cl * laser;

@@ -3,7 +3,7 @@
 use crate::design::Design;
 use crate::link::DopplerSeries;
 use crate::lti::Lti;
-use crate::response::{frequency_grid, nyquist, Arm, GridSettings, Loop};
+use crate::noise::PowerLaw;
 use crate::{Error, Result};
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -69,36 +69,8 @@ pub mod stream {
     pub const REPEATER_SHOT: u64 = 3;
 }
 
-/// A power-law noise: ASD `asd_at_1hz * f^exponent` (unit/sqrt(Hz)).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NoiseSpec {
-    pub asd_at_1hz: f64,
-    /// An integer in -2..=2 (integrated or differentiated white noise).
-    pub exponent: i32,
-}
-
-impl NoiseSpec {
-    /// The noise source at sample rate `fs`.
-    pub fn at_rate(&self, fs: f64) -> Result<crate::noise::PowerLawNoise> {
-        crate::noise::PowerLawNoise::new(self.asd_at_1hz, self.exponent, fs)
-    }
-
-    /// Free-running laser frequency noise: 40 kHz/sqrt(Hz) at 1 Hz, falling as 1/f.
-    pub const LASER: NoiseSpec = NoiseSpec {
-        asd_at_1hz: 40e3,
-        exponent: -1,
-    };
-    /// Phasemeter shot noise: 43 uHz/sqrt(Hz) at 1 Hz, rising as f.
-    pub const SHOT: NoiseSpec = NoiseSpec {
-        asd_at_1hz: 43e-6,
-        exponent: 1,
-    };
-
-    /// The ASD at `f` Hz.
-    pub fn asd(&self, f: f64) -> f64 {
-        self.asd_at_1hz * f.powi(self.exponent)
-    }
-}
+/// The former name of [`PowerLaw`], kept for the `sim` re-export.
+pub type NoiseSpec = PowerLaw;
 
 /// The **one-way** Doppler shift `D(t)` added to the light in each direction.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,8 +108,9 @@ impl DopplerInput {
     }
 }
 
-/// Everything a run needs. Build it with [`SimConfig::new`] (docs/model.md defaults) or
-/// `SimConfig::from_design`, then adjust fields. All transfer functions are continuous
+/// Everything a run needs. Build it from a design's [`crate::system::System`]
+/// ([`crate::system::System::sim_config`], or [`SimConfig::from_design`]) or with
+/// [`SimConfig::new`] (the design sections' defaults), then adjust fields. All transfer functions are continuous
 /// ([`Lti`]); they are discretised once per [`super::Simulation`].
 #[derive(Debug, Clone)]
 pub struct SimConfig {
@@ -156,9 +129,9 @@ pub struct SimConfig {
     pub guard_hz: f64,
     pub sources: Sources,
     /// Free-running noise of each laser.
-    pub laser_noise: NoiseSpec,
+    pub laser_noise: PowerLaw,
     /// Shot noise of each phasemeter.
-    pub shot_noise: NoiseSpec,
+    pub shot_noise: PowerLaw,
     pub doppler: DopplerInput,
     /// Master controller `G` (all stages for hifi; without stage 3 for econ). The command
     /// is `-G(error)`.
@@ -173,131 +146,41 @@ pub struct SimConfig {
     pub tau_s: f64,
 }
 
-/// `k * prod(s - z) / prod(s - p)` with real roots given in rad/s.
-fn zpk(k: f64, zeros: &[f64], poles: &[f64]) -> Lti {
-    Lti::Zpk {
-        k,
-        zeros: zeros.iter().map(|&z| Complex64::new(z, 0.0)).collect(),
-        poles: poles.iter().map(|&p| Complex64::new(p, 0.0)).collect(),
-    }
-}
-
-/// The repeater controller `2 pi f_ugf / s`.
-pub fn repeater_controller(f_ugf_hz: f64) -> Lti {
-    zpk(2.0 * PI * f_ugf_hz, &[], &[0.0])
-}
-
-/// A single-pole actuator with unity DC gain, `1/(1 + s/(2 pi f))`.
-pub fn actuator(f_pole_hz: f64) -> Lti {
-    let w = 2.0 * PI * f_pole_hz;
-    zpk(w, &[], &[-w])
-}
-
-/// The economized round-trip arm `s tau (1 + s/(2 pi 1 kHz)) / (1 + s/(2 pi 300 Hz))^2`.
-pub fn econ_arm(tau_s: f64) -> Lti {
-    let (wz, wp) = (2.0 * PI * 1e3, 2.0 * PI * 300.0);
-    zpk(tau_s * wp * wp / wz, &[0.0, -wz], &[-wp, -wp])
-}
-
 impl SimConfig {
-    /// docs/model.md defaults for `model` with master controller `controller`: 100 kHz / 4 kHz,
-    /// 10 s, seed 0, lock at 5 ms, guard 5 GHz, every source on, no Doppler, tau 1.8 ms.
+    /// `model` with master controller `controller` and everything else at the design
+    /// sections' defaults (docs/model.md: 100 kHz / 4 kHz, lock at 5 ms, guard 5 GHz,
+    /// tau 1.8 ms, every source on), 10 s, seed 0, no Doppler.
     pub fn new(model: Model, controller: Lti) -> Self {
-        let tau_s = 1.8e-3;
+        use crate::design::{Actuator, Link, Noise, Repeater, SimSettings};
+        let (link, sim, noise) = (Link::default(), SimSettings::default(), Noise::default());
         SimConfig {
             model,
             design_name: String::new(),
             fs: match model {
-                Model::Hifi => 100e3,
-                Model::Econ => 4e3,
+                Model::Hifi => sim.hifi_rate_hz,
+                Model::Econ => sim.econ_rate_hz,
             },
             duration_s: 10.0,
             seed: 0,
-            lock_time_s: 5e-3,
-            guard_hz: 5e9,
+            lock_time_s: sim.lock_time_s,
+            guard_hz: sim.guard_hz,
             sources: Sources::ALL,
-            laser_noise: NoiseSpec::LASER,
-            shot_noise: NoiseSpec::SHOT,
+            laser_noise: noise.laser.law,
+            shot_noise: noise.shot.law,
             doppler: DopplerInput::ZERO,
             controller,
-            repeater_controller: repeater_controller(35e3),
-            actuator: actuator(100e3),
-            arm: econ_arm(tau_s),
-            tau_s,
+            repeater_controller: crate::system::repeater_controller(Repeater::default().ugf_hz),
+            actuator: crate::system::actuator(Actuator::default().pole_hz),
+            arm: crate::system::economized_arm(&link.economized, link.tau_s),
+            tau_s: link.tau_s,
         }
     }
 
-    /// The configuration of `design` for `model`: its controllers, link, actuator, noise
-    /// levels and switches (`enabled`), rates, lock time and guard; `duration_s` and
-    /// `seed` as given, no Doppler (set [`SimConfig::doppler`]).
-    ///
-    /// An error if `model` is [`Model::Econ`] and the design states no
+    /// The configuration of `design` for `model`: [`crate::system::System::sim_config`] of
+    /// its system. An error if `model` is [`Model::Econ`] and the design states no
     /// `economized_controller`.
     pub fn from_design(design: &Design, model: Model, duration_s: f64, seed: u64) -> Result<Self> {
-        let controller = match model {
-            Model::Hifi => design.controller_lti(),
-            Model::Econ => design.economized_controller_lti().ok_or_else(|| {
-                Error::input(
-                    format!("{}: economized_controller", design.origin),
-                    "the economized model needs an `economized_controller` \
-                     (the controller without stage 3); the design states none",
-                )
-            })?,
-        };
-        let spec = |n: &crate::design::NoiseSource| NoiseSpec {
-            asd_at_1hz: n.asd_at_1hz,
-            exponent: n.exponent,
-        };
-        let (laser, shot) = (&design.noise.laser, &design.noise.shot);
-        let mut cfg = SimConfig::new(model, controller);
-        cfg.design_name = design.name.clone();
-        cfg.fs = match model {
-            Model::Hifi => design.sim.hifi_rate_hz,
-            Model::Econ => design.sim.econ_rate_hz,
-        };
-        cfg.duration_s = duration_s;
-        cfg.seed = seed;
-        cfg.lock_time_s = design.sim.lock_time_s;
-        cfg.guard_hz = design.sim.guard_hz;
-        cfg.sources = Sources {
-            master_laser: laser.enabled,
-            repeater_laser: laser.enabled,
-            master_shot: shot.enabled,
-            repeater_shot: shot.enabled,
-        };
-        cfg.laser_noise = spec(laser);
-        cfg.shot_noise = spec(shot);
-        cfg.repeater_controller = design.repeater_controller_lti();
-        cfg.actuator = design.actuator_lti();
-        cfg.arm = design.econ_arm_lti();
-        cfg.tau_s = design.link.tau_s;
-        Ok(cfg)
-    }
-
-    /// The continuous loop `analyze` judges for this model: `G (1 - exp(-s tau))` (hifi,
-    /// ideal repeater) or `G_econ T_econ` (econ).
-    pub fn analysis_loop(&self) -> Loop {
-        match self.model {
-            Model::Hifi => Loop::arm_locking(self.controller.clone(), self.tau_s),
-            Model::Econ => Loop::new(self.controller.clone(), Arm::Rational(self.arm.clone())),
-        }
-    }
-
-    /// The warning to print before running a loop that the Nyquist criterion calls
-    /// unstable (`None` if stable). An error if the verdict cannot be computed.
-    pub fn stability_warning(&self) -> Result<Option<String>> {
-        let lp = self.analysis_loop();
-        let grid = GridSettings::default();
-        let v = nyquist(&lp, &frequency_grid(&grid, &lp.nulls(grid.f_max)))?;
-        Ok((!v.stable).then(|| {
-            format!(
-                "warning: design '{}' is closed-loop unstable in the {} model (Nyquist: {} \
-                 encirclement(s) of -1); the run will likely diverge",
-                self.design_name,
-                self.model.name(),
-                v.encirclements
-            )
-        }))
+        crate::system::System::from_design(design)?.sim_config(model, duration_s, seed)
     }
 
     /// Number of samples in the run.

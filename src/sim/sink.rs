@@ -101,3 +101,69 @@ pub enum Outcome {
     /// A laser left the guard range at `at_s` with frequency `value_hz`.
     Diverged { at_s: f64, value_hz: f64 },
 }
+
+/// Keeps chosen channels of every frame as columns (one `Vec` per channel): the in-memory
+/// sink of the run API ([`crate::run::simulate_in_memory`]) and of tests.
+///
+/// ```
+/// use armlock::sim::sink::{ch, ColumnSink, Control};
+/// use armlock::sim::{Model, SimConfig, Simulation, Sources};
+/// use armlock::lti::Lti;
+/// let mut cfg = SimConfig::new(Model::Econ, Lti::gain(0.5));
+/// cfg.duration_s = 0.01; // 40 samples at 4 kHz
+/// cfg.sources = Sources::MASTER_LASER;
+/// let mut cols = ColumnSink::new(&[ch::MASTER, ch::ERROR]);
+/// Simulation::new(&cfg).unwrap().run(7, &mut cols, Control::default()).unwrap();
+/// assert_eq!(cols.len(), 40);
+/// assert_eq!(cols.column("error").unwrap().len(), 40);
+/// assert!(cols.column("doppler").is_none()); // not kept
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ColumnSink {
+    /// The kept channels' indices in a [`Frame`].
+    pub channels: Vec<usize>,
+    /// One column per kept channel, in `channels` order.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl ColumnSink {
+    /// Keeps the channels `channels` (indices from [`ch`]).
+    pub fn new(channels: &[usize]) -> Self {
+        ColumnSink {
+            channels: channels.to_vec(),
+            columns: vec![Vec::new(); channels.len()],
+        }
+    }
+
+    /// Keeps every channel, in [`CHANNELS`] order.
+    pub fn all() -> Self {
+        ColumnSink::new(&(0..NCHAN).collect::<Vec<_>>())
+    }
+
+    /// Samples kept so far.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// Whether no sample was kept.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The column of the channel named `name` (see [`CHANNELS`]), if kept.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let i = CHANNELS.iter().position(|c| *c == name)?;
+        let k = self.channels.iter().position(|&c| c == i)?;
+        Some(&self.columns[k])
+    }
+}
+
+impl FrameSink for ColumnSink {
+    #[inline]
+    fn push(&mut self, frame: &Frame) -> Result<()> {
+        for (col, &i) in self.columns.iter_mut().zip(&self.channels) {
+            col.push(frame[i]);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,206 @@
+//! An analysis request: the design's loops, margins, Nyquist verdict, budget and Doppler
+//! pulling (`summary.json`'s content), and optionally its tables and figures.
+
+use super::{resolve_design, DesignSource, DopplerSource};
+use crate::response::analysis::{add_doppler_of, analyze_system};
+use crate::response::figures::{bode_figure, budget_figure, nyquist_figure};
+use crate::response::{db, frequency_grid, DesignAnalysis, Loop, MarginSettings, NoiseBudget};
+use crate::system::System;
+use crate::{Error, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What `armlock analyze` is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalyzeRequest {
+    /// The design.
+    pub design: DesignSource,
+    /// `key = value` edits of the design (not supported yet: must be empty).
+    pub overrides: Vec<(String, String)>,
+    /// The Doppler for the pulling estimates and the budget's Doppler term
+    /// ([`DopplerSource::None`] skips both).
+    pub doppler: DopplerSource,
+    /// Grid and margin settings.
+    pub settings: MarginSettings,
+    /// Where to write `summary.json`, `response*.csv`, `budget.csv` (and the figures);
+    /// `None` writes nothing.
+    pub out: Option<PathBuf>,
+    /// Also draw the Bode, Nyquist and budget figures (SVG and PNG) into `out`.
+    pub figures: bool,
+}
+
+impl Default for AnalyzeRequest {
+    /// The command line's defaults: the default preset, the shipped day, figures on.
+    fn default() -> Self {
+        AnalyzeRequest {
+            design: DesignSource::default(),
+            overrides: Vec::new(),
+            doppler: DopplerSource::Shipped,
+            settings: MarginSettings::default(),
+            out: Some(PathBuf::from("armlock-analyze")),
+            figures: true,
+        }
+    }
+}
+
+/// The analysis and what was written.
+#[derive(Debug, Clone)]
+pub struct AnalyzeResult {
+    /// The design's system.
+    pub system: System,
+    /// The analysis (serialised as `summary.json`).
+    pub analysis: DesignAnalysis,
+    /// `summary.json`'s text.
+    pub json: String,
+    /// The files written (empty without `out`).
+    pub files: Vec<PathBuf>,
+}
+
+/// Analyses a request's design and writes its outputs.
+pub fn analyze(req: &AnalyzeRequest) -> Result<AnalyzeResult> {
+    let g = &req.settings.grid;
+    let ok = |x: f64| x.is_finite() && x > 0.0;
+    if !ok(g.f_min) || !ok(g.f_max) || g.f_min >= g.f_max || g.points_per_decade == 0 {
+        return Err(Error::input(
+            "analyze: settings.grid",
+            format!(
+                "need finite 0 < f_min < f_max and at least one point per decade, got \
+                 f_min = {}, f_max = {}, {} per decade",
+                g.f_min, g.f_max, g.points_per_decade
+            ),
+        ));
+    }
+    let (_, system) = resolve_design(&req.design, &req.overrides)?;
+    let settings = &req.settings;
+    let mut a = analyze_system(&system, settings);
+    match &req.doppler {
+        DopplerSource::None => {}
+        // The shipped day is processed once per process and shared.
+        DopplerSource::Shipped => {
+            let day = crate::link::doppler::shipped_day_ref()?;
+            add_doppler_of(&mut a, &system, day, settings)?;
+        }
+        other => {
+            if let Some(day) = other.load()? {
+                add_doppler_of(&mut a, &system, &day, settings)?;
+            }
+        }
+    }
+    let json = serde_json::to_string_pretty(&a)
+        .map_err(|e| Error::failed(format!("serialising summary.json: {e}")))?;
+    let files = match &req.out {
+        Some(out) => write_outputs(&system, &a, &json, settings, out, req.figures)?,
+        None => Vec::new(),
+    };
+    Ok(AnalyzeResult {
+        system,
+        analysis: a,
+        json,
+        files,
+    })
+}
+
+fn write_outputs(
+    system: &System,
+    a: &DesignAnalysis,
+    json: &str,
+    settings: &MarginSettings,
+    out: &Path,
+    figures: bool,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut files = Vec::new();
+    let mut write = |name: &str, text: &str| -> Result<()> {
+        let path = out.join(name);
+        std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
+        files.push(path);
+        Ok(())
+    };
+    let lp = system.delayed_loop();
+    let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
+    write("response.csv", &response_csv(&lp, &grid))?;
+    let econ = system.econ_loop();
+    let econ_grid = frequency_grid(&settings.grid, &[]);
+    if let Some(le) = &econ {
+        write("response_econ.csv", &response_csv(le, &econ_grid))?;
+    }
+    let mut fig_files = Vec::new();
+    if figures {
+        let name = system.name();
+        let mut figs = Vec::new();
+        figs.extend(
+            bode_figure(
+                &lp,
+                &grid,
+                econ.as_ref().map(|le| (le, econ_grid.as_slice())),
+                &format!("{name}: open and closed loop (exact delay)"),
+            )
+            .save(out, "bode")?,
+        );
+        figs.extend(
+            nyquist_figure(&lp, &grid, &format!("{name}: Nyquist locus of L = G T_arm"))
+                .save(out, "nyquist")?,
+        );
+        figs.extend(
+            budget_figure(
+                &a.budget,
+                &format!("{name}: noise budget of the locked master laser"),
+            )
+            .save(out, "budget")?,
+        );
+        fig_files = figs;
+    }
+    write("budget.csv", &budget_csv(&a.budget))?;
+    write("summary.json", json)?;
+    files.extend(fig_files);
+    Ok(files)
+}
+
+/// The loop's response on `grid` as CSV: controller, open loop, closed loop and `G/(1+L)`,
+/// magnitudes in dB and phases in degrees.
+pub fn response_csv(lp: &Loop, grid: &[f64]) -> String {
+    let mut s = String::with_capacity(grid.len() * 200);
+    s.push_str(
+        "f_Hz,G_dB,G_deg,L_dB,L_deg,CL_dB,CL_deg,GCL_dB,GCL_deg\n\
+         # G controller; L = G*T open loop; CL = 1/(1+L) noise suppression; GCL = G/(1+L) \
+         response to a Doppler/sensing error; magnitudes in dB (20 log10), phases in degrees\n",
+    );
+    for p in lp.bode(grid) {
+        let _ = writeln!(
+            s,
+            "{:.12e},{:.9},{:.6},{:.9},{:.6},{:.9},{:.6},{:.9},{:.6}",
+            p.f,
+            db(p.g.norm()),
+            p.g.arg().to_degrees(),
+            db(p.l.norm()),
+            p.l.arg().to_degrees(),
+            db(p.closed.norm()),
+            p.closed.arg().to_degrees(),
+            db(p.controller_closed.norm()),
+            p.controller_closed.arg().to_degrees(),
+        );
+    }
+    s
+}
+
+/// The budget's non-empty curves as CSV, one row per frequency.
+pub fn budget_csv(b: &NoiseBudget) -> String {
+    let mut s = String::from("f_Hz");
+    let cols = b.columns();
+    for (n, c) in NoiseBudget::NAMES.iter().zip(cols.iter()) {
+        if !c.is_empty() {
+            let _ = write!(s, ",{n}_Hz_per_rtHz");
+        }
+    }
+    s.push('\n');
+    for i in 0..b.f.len() {
+        let _ = write!(s, "{:.12e}", b.f[i]);
+        for c in cols.iter() {
+            if !c.is_empty() {
+                let _ = write!(s, ",{:.6e}", c[i]);
+            }
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,252 @@
+//! One description of the physical system, built once from a [`Design`] and read by both the
+//! frequency-domain analysis ([`crate::response`]) and the simulators ([`crate::sim`]).
+//!
+//! A [`System`] holds the continuous transfer functions (master and economized controllers,
+//! the arm(s) with their round-trip times and economized models, the repeater's controller,
+//! the actuator, any pure loop delay), the noise sources and the simulation settings. The
+//! analysis asks it for its loops ([`System::delayed_loop`], [`System::econ_loop`]) and budget
+//! inputs ([`System::budget_inputs`]); a simulation is configured from it
+//! ([`System::sim_config`]). The builders below are the only place each transfer function of
+//! a design is written.
+//!
+//! ```
+//! use armlock::design::Design;
+//! use armlock::system::System;
+//! use armlock::sim::Model;
+//! let sys = System::from_design(&Design::load("grace-fo").unwrap()).unwrap();
+//! let lp = sys.delayed_loop();
+//! // The arm T = 1 - exp(-s tau) has a null at 1/tau: there L = 0 and 1/(1+L) = 1.
+//! let tau = sys.arms[0].round_trip_s;
+//! assert!(lp.open_loop(1.0 / tau).norm() < 1e-6 * sys.controller.eval_hz(1.0 / tau).norm());
+//! let cfg = sys.sim_config(Model::Econ, 1.0, 7).unwrap();
+//! assert_eq!(cfg.fs, sys.sample_rate_hz(Model::Econ));
+//! ```
+
+use crate::design::{Design, EconArm, Noise, SimSettings};
+use crate::lti::Lti;
+use crate::response::budget::BudgetInputs;
+use crate::response::{frequency_grid, nyquist, GridSettings, Loop};
+use crate::sim::{DopplerInput, Model, SimConfig, Sources};
+use crate::{Error, Result};
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// One arm: a round trip of light between the master and a far spacecraft whose laser is
+/// phase-locked to the incoming light (the repeater).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm {
+    /// A short name (`"arm"` for a single-arm design).
+    pub name: String,
+    /// Round-trip light time (s); one way is half of it.
+    pub round_trip_s: f64,
+    /// The economized model of the round trip, `T_econ(s)` (docs/model.md section 4).
+    pub economized: Lti,
+}
+
+/// The physical system of a design, with every transfer function built once.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// The design it was built from (names, origin, the parameters behind each field).
+    pub design: Design,
+    /// The master controller `G_m` (high-fidelity model and the delayed loop).
+    pub controller: Lti,
+    /// The economized model's controller, if the design states one.
+    pub economized_controller: Option<Lti>,
+    /// The arms (one for GRACE-FO). The loops use the first; LISA's two-arm sensors will
+    /// combine several.
+    pub arms: Vec<Arm>,
+    /// The repeater's controller `G_r = 2 pi ugf / s`.
+    pub repeater_controller: Lti,
+    /// The laser actuator `A = 1 / (1 + s / w_p)`.
+    pub actuator: Lti,
+    /// A pure delay in series with the master loop (s), 0 for none (processing delays).
+    pub loop_delay_s: f64,
+    /// The noise sources (levels and switches).
+    pub noise: Noise,
+    /// Sample rates, lock time, guard.
+    pub sim: SimSettings,
+}
+
+/// The repeater's controller `2 pi f_ugf / s`.
+pub fn repeater_controller(ugf_hz: f64) -> Lti {
+    Lti::Zpk {
+        k: 2.0 * PI * ugf_hz,
+        zeros: vec![],
+        poles: vec![Complex64::new(0.0, 0.0)],
+    }
+}
+
+/// A single-pole actuator with unity DC gain, `1/(1 + s/(2 pi f_pole))`.
+pub fn actuator(pole_hz: f64) -> Lti {
+    let w = 2.0 * PI * pole_hz;
+    Lti::Zpk {
+        k: w,
+        zeros: vec![],
+        poles: vec![Complex64::new(-w, 0.0)],
+    }
+}
+
+/// The economized round-trip arm `T_econ(s) = s tau (1 + s/w_z) / prod(1 + s/w_p)`.
+pub fn economized_arm(e: &EconArm, tau_s: f64) -> Lti {
+    let wz = 2.0 * PI * e.zero_hz;
+    let wp: Vec<f64> = e.poles_hz.iter().map(|p| 2.0 * PI * p).collect();
+    Lti::Zpk {
+        k: tau_s * wp.iter().product::<f64>() / wz,
+        zeros: vec![Complex64::new(0.0, 0.0), Complex64::new(-wz, 0.0)],
+        poles: wp.iter().map(|w| Complex64::new(-w, 0.0)).collect(),
+    }
+}
+
+impl System {
+    /// Builds the system of `design`. An error if the design's controller expressions name
+    /// a stage it lacks (possible only after editing a parsed design's fields by hand).
+    pub fn from_design(design: &Design) -> Result<System> {
+        let controller = design.controller.to_lti(design)?;
+        let economized_controller = match &design.economized_controller {
+            Some(e) => Some(e.to_lti(design)?),
+            None => None,
+        };
+        let link = &design.link;
+        Ok(System {
+            controller,
+            economized_controller,
+            arms: vec![Arm {
+                name: "arm".to_string(),
+                round_trip_s: link.tau_s,
+                economized: economized_arm(&link.economized, link.tau_s),
+            }],
+            repeater_controller: repeater_controller(design.repeater.ugf_hz),
+            actuator: actuator(design.actuator.pole_hz),
+            loop_delay_s: 0.0,
+            noise: design.noise.clone(),
+            sim: design.sim.clone(),
+            design: design.clone(),
+        })
+    }
+
+    /// The design's name.
+    pub fn name(&self) -> &str {
+        &self.design.name
+    }
+
+    /// The arm the single loop closes over (the first).
+    pub fn arm(&self) -> &Arm {
+        &self.arms[0]
+    }
+
+    /// The model's sample rate (Hz) from the design's simulation settings.
+    pub fn sample_rate_hz(&self, model: Model) -> f64 {
+        match model {
+            Model::Hifi => self.sim.hifi_rate_hz,
+            Model::Econ => self.sim.econ_rate_hz,
+        }
+    }
+
+    fn with_loop_delay(&self, lp: Loop) -> Loop {
+        if self.loop_delay_s != 0.0 {
+            lp.with_extra_delay(self.loop_delay_s)
+        } else {
+            lp
+        }
+    }
+
+    /// The delayed (high-fidelity) loop `L = G_m (1 - exp(-s tau))` (ideal repeater), with
+    /// the loop delay if any.
+    pub fn delayed_loop(&self) -> Loop {
+        let lp = Loop::arm_locking(self.controller.clone(), self.arm().round_trip_s);
+        self.with_loop_delay(lp)
+    }
+
+    /// The economized loop `L = G_econ T_econ`, if the design states an economized
+    /// controller.
+    pub fn econ_loop(&self) -> Option<Loop> {
+        let g = self.economized_controller.clone()?;
+        let arm = crate::response::Arm::Rational(self.arm().economized.clone());
+        Some(self.with_loop_delay(Loop::new(g, arm)))
+    }
+
+    /// The loop the Nyquist verdict judges for `model`: the delayed loop (hifi) or the
+    /// economized one (econ, `None` without an economized controller).
+    pub fn loop_of(&self, model: Model) -> Option<Loop> {
+        match model {
+            Model::Hifi => Some(self.delayed_loop()),
+            Model::Econ => self.econ_loop(),
+        }
+    }
+
+    /// The noise budget's inputs (enabled sources only, no Doppler ASD).
+    pub fn budget_inputs(&self) -> BudgetInputs {
+        BudgetInputs {
+            laser: self.noise.laser.active(),
+            shot: self.noise.shot.active(),
+            repeater_ugf_hz: self.design.repeater.ugf_hz,
+            actuator_pole_hz: self.design.actuator.pole_hz,
+            doppler: None,
+        }
+    }
+
+    /// The warning to print before running `model` if the Nyquist criterion calls its loop
+    /// unstable (`None` if stable). An error if the verdict cannot be computed or the design
+    /// has no loop for `model`.
+    pub fn stability_warning(&self, model: Model) -> Result<Option<String>> {
+        let lp = self.loop_of(model).ok_or_else(|| no_econ(&self.design))?;
+        let grid = GridSettings::default();
+        let v = nyquist(&lp, &frequency_grid(&grid, &lp.nulls(grid.f_max)))?;
+        Ok((!v.stable).then(|| {
+            format!(
+                "warning: design '{}' is closed-loop unstable in the {} model (Nyquist: {} \
+                 encirclement(s) of -1); the run will likely diverge",
+                self.design.name,
+                model.name(),
+                v.encirclements
+            )
+        }))
+    }
+
+    /// The simulation of `model` for `duration_s` seconds with noise seed `seed`: the
+    /// controllers, arm, actuator, noise levels and switches, rate, lock time and guard of
+    /// this system; no Doppler (set [`SimConfig::doppler`]). An error for the economized model
+    /// of a design without an economized controller.
+    pub fn sim_config(&self, model: Model, duration_s: f64, seed: u64) -> Result<SimConfig> {
+        let controller = match model {
+            Model::Hifi => self.controller.clone(),
+            Model::Econ => self
+                .economized_controller
+                .clone()
+                .ok_or_else(|| no_econ(&self.design))?,
+        };
+        let (laser, shot) = (&self.noise.laser, &self.noise.shot);
+        let arm = self.arm();
+        Ok(SimConfig {
+            model,
+            design_name: self.design.name.clone(),
+            fs: self.sample_rate_hz(model),
+            duration_s,
+            seed,
+            lock_time_s: self.sim.lock_time_s,
+            guard_hz: self.sim.guard_hz,
+            sources: Sources {
+                master_laser: laser.enabled,
+                repeater_laser: laser.enabled,
+                master_shot: shot.enabled,
+                repeater_shot: shot.enabled,
+            },
+            laser_noise: laser.law,
+            shot_noise: shot.law,
+            doppler: DopplerInput::ZERO,
+            controller,
+            repeater_controller: self.repeater_controller.clone(),
+            actuator: self.actuator.clone(),
+            arm: arm.economized.clone(),
+            tau_s: arm.round_trip_s,
+        })
+    }
+}
+
+fn no_econ(d: &Design) -> Error {
+    Error::input(
+        format!("{}: economized_controller", d.origin),
+        "the economized model needs an `economized_controller` \
+         (the controller without stage 3); the design states none",
+    )
+}
