@@ -98,10 +98,13 @@ fn short_user_file_takes_model_defaults() {
         (1.8e-3, 35e3, 100e3)
     );
     assert_eq!(
-        (d.noise.laser.asd_at_1hz, d.noise.laser.exponent),
+        (d.noise.laser.law.asd_at_1hz, d.noise.laser.law.exponent),
         (40e3, -1)
     );
-    assert_eq!((d.noise.shot.asd_at_1hz, d.noise.shot.exponent), (43e-6, 1));
+    assert_eq!(
+        (d.noise.shot.law.asd_at_1hz, d.noise.shot.law.exponent),
+        (43e-6, 1)
+    );
     assert_eq!(
         (d.sim.hifi_rate_hz, d.sim.econ_rate_hz, d.sim.lock_time_s),
         (100e3, 4e3, 5e-3)

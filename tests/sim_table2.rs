@@ -9,6 +9,13 @@ use armlock::sim::{Model, SimConfig, Simulation};
 use num_complex::Complex64;
 use sim_common::*;
 
+/// The system's stability warning for the preset's economized model.
+fn warning(name: &str) -> Option<String> {
+    let d = armlock::design::Design::preset(name).unwrap();
+    let sys = armlock::system::System::from_design(&d).unwrap();
+    sys.stability_warning(Model::Econ).unwrap()
+}
+
 /// Averages `master` over blocks of `n` samples (a 1 Hz series at 4 kHz), and the largest
 /// |master| seen.
 struct Boxcar {
@@ -65,7 +72,7 @@ fn closed_loop_pole(cfg: &SimConfig, s0: Complex64) -> Complex64 {
 #[test]
 fn table2_grows_as_its_unstable_pole_predicts_and_the_guard_stops_it() {
     let cfg = preset("table2", Model::Econ, 10_000.0);
-    assert!(cfg.stability_warning().unwrap().is_some());
+    assert!(warning("table2").is_some());
     // The seed is docs/model.md's rounded figure; Newton finds the exact root.
     let p = closed_loop_pole(
         &cfg,
@@ -124,7 +131,7 @@ fn table2_grows_as_its_unstable_pole_predicts_and_the_guard_stops_it() {
 #[test]
 fn grace_fo_stays_bounded_for_10_ks() {
     let cfg = preset("grace-fo", Model::Econ, 10_000.0);
-    assert!(cfg.stability_warning().unwrap().is_none());
+    assert!(warning("grace-fo").is_none());
     let (out, b) = run(&cfg);
     assert_eq!(out, Outcome::Completed);
     // The locked laser keeps its unsuppressed drift below the 3 mHz AC coupling: the

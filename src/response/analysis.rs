@@ -10,8 +10,8 @@ use super::poles::{growing_poles, PoleSearch};
 use super::pulling::{pulling_from_psd, pulling_from_series, pulling_from_series_detrended};
 use super::Loop;
 use crate::design::Design;
-use crate::system::System;
 use crate::link::DopplerSeries;
+use crate::system::System;
 use serde::Serialize;
 
 /// Pade order used to seed the growing-pole search.

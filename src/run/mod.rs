@@ -16,7 +16,7 @@ pub mod simulate;
 
 pub use analyze::{analyze, AnalyzeRequest, AnalyzeResult};
 pub use simulate::{
-    plan, simulate, simulate_in_memory, MemoryRun, RunSummary, SaveRate, Seeds, SeedRun,
+    plan, simulate, simulate_in_memory, MemoryRun, RunSummary, SaveRate, SeedRun, Seeds,
     SimulatePlan, SimulateRequest,
 };
 

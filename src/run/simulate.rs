@@ -288,7 +288,12 @@ impl SimulatePlan {
 
     /// Runs `seeds` in parallel into `out/seed-NNNN/` and writes `out/ensemble.json`.
     /// `ctl.progress` gets the samples done summed over the seeds.
-    pub fn run_ensemble(&self, seeds: &[u64], out: &Path, ctl: Control) -> Result<EnsembleManifest> {
+    pub fn run_ensemble(
+        &self,
+        seeds: &[u64],
+        out: &Path,
+        ctl: Control,
+    ) -> Result<EnsembleManifest> {
         let total = AtomicU64::new(0);
         run_ensemble(out, seeds, |seed, dir| {
             summed(ctl, &total, |c| self.run_seed(seed, dir, c))
