@@ -44,6 +44,10 @@ pub struct Arm {
 }
 
 /// The physical system of a design, with every transfer function built once.
+///
+/// The fields are built from `design`; to change a parameter, change the design and build
+/// the system again (the budget reads the repeater's and actuator's numbers from `design`,
+/// in the closed forms of [`crate::response::budget`]).
 #[derive(Debug, Clone)]
 pub struct System {
     /// The design it was built from (names, origin, the parameters behind each field).
