@@ -110,8 +110,8 @@ impl DopplerInput {
 
 /// Everything a run needs. Build it from a design's [`crate::system::System`]
 /// ([`crate::system::System::sim_config`], or [`SimConfig::from_design`]) or with
-/// [`SimConfig::new`] (the design sections' defaults), then adjust fields. All transfer functions are continuous
-/// ([`Lti`]); they are discretised once per [`super::Simulation`].
+/// [`SimConfig::new`] (the design sections' defaults), then adjust fields. All transfer
+/// functions are continuous ([`Lti`]); they are discretised once per [`super::Simulation`].
 #[derive(Debug, Clone)]
 pub struct SimConfig {
     pub model: Model,
