@@ -1,7 +1,8 @@
 //! The Doppler chain against closed forms: finite difference, spline, FIR, shipped day.
 
 use armlock::link::doppler::{
-    dominant_sinusoid, load_doppler, run_chain, shipped_day, shipped_day_ref, ChainConfig,
+    dominant_sinusoid, load_doppler, run_chain, shipped_day, shipped_day_ref, shipped_doppler,
+    ChainConfig,
     CubicSpline, Fir, SHIPPED_DAY_CSV,
 };
 use armlock::link::readers::{Kind, RangingData, ReaderReport};
@@ -311,11 +312,31 @@ fn shipped_day_figures() {
     assert!(2.0 * amp > 0.4 * p2p && 2.0 * amp < 0.55 * p2p);
 }
 
+/// The data file on disk, read and chained by `load_doppler`, equals the compiled-in day
+/// (`shipped_day`, the embedded copy of the same file through the cached chain); a changed
+/// data file, a reader that drops or misparses a record, or a cache built with other settings
+/// would differ. The embedded text is checked to be the file's bytes first.
 #[test]
-fn load_doppler_defaults_to_shipped_day() {
-    let a = load_doppler(None, &ChainConfig::default()).unwrap();
+fn load_doppler_from_disk_equals_the_shipped_day() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data/grace-2010-07-27-range.csv");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), SHIPPED_DAY_CSV);
+    let a = load_doppler(&path, &ChainConfig::default()).unwrap();
     let b = shipped_day().unwrap();
-    assert_eq!(a, b);
+    assert_eq!(a.dt, b.dt);
+    assert_eq!(a.one_way_hz, b.one_way_hz);
+    assert_eq!(
+        shipped_doppler(&ChainConfig::default()).unwrap().one_way_hz,
+        b.one_way_hz
+    );
+    // Another chain setting is honoured, not answered from the cache.
+    let slow = ChainConfig {
+        rate_hz: 5.0,
+        ..ChainConfig::default()
+    };
+    let c = shipped_doppler(&slow).unwrap();
+    assert_eq!(c.dt, 0.2);
+    assert!((c.duration() - b.duration()).abs() < 60.0);
     assert!(a.one_way_at(a.duration() / 2.0).is_some());
     assert!(a.check_covers(0.0, 10_000.0).is_ok());
     assert!(a.check_covers(0.0, 90_000.0).is_err());

@@ -7,7 +7,7 @@
 
 use anyhow::Context;
 use armlock::design::Design;
-use armlock::link::doppler::{load_doppler, ChainConfig};
+use armlock::link::doppler::{load_doppler, shipped_doppler, ChainConfig};
 use armlock::sim::output::{
     parse_seeds, run_ensemble, DesignInfo, DopplerInfo, Manifest, RunInfo, RunWriter, Saver,
     WriterOptions,
@@ -189,7 +189,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cfg.doppler = DopplerInput::ZERO;
         "none".to_string()
     } else {
-        let series = load_doppler(args.doppler.as_deref(), &ChainConfig::default())?;
+        let series = match args.doppler.as_deref() {
+            Some(p) => load_doppler(p, &ChainConfig::default())?,
+            None => shipped_doppler(&ChainConfig::default())?,
+        };
         let source = series.source.clone();
         cfg.doppler = DopplerInput::Series {
             series: Arc::new(series),

@@ -41,10 +41,12 @@ mod bilinear;
 mod decimate;
 mod fir;
 mod section;
+mod spline;
 mod system;
 
 pub use decimate::{Decimator, DecimatorState};
-pub use fir::{kaiser_beta, kaiser_lowpass, kaiser_order};
+pub use fir::{bessel_i0, bessel_i0e, kaiser_beta, kaiser_lowpass, kaiser_order, Fir, KaiserTaper};
+pub use spline::CubicSpline;
 pub use system::{System, SystemState};
 
 use crate::lti::Lti;

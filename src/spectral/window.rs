@@ -1,7 +1,15 @@
 //! Spectral windows (periodic, as `scipy.signal.get_window(name, n)` with `fftbins=True`)
 //! and their figures of merit.
 
+pub use crate::filter::bessel_i0;
+use crate::filter::KaiserTaper;
 use crate::{Error, Result};
+
+/// The largest Kaiser beta [`Window::parse`] accepts (`--window kaiser:BETA`). The taper is
+/// computed for any finite beta (exp-scaled, no overflow), but near the centre it is
+/// `exp(-beta r^2 / 2)`: at beta = 1000 only about `n / 30` of a segment's `n` samples carry
+/// weight, and beyond that a window is more likely a typo than a design.
+pub const MAX_KAISER_BETA: f64 = 1000.0;
 
 /// A data window for spectral estimation.
 ///
@@ -41,19 +49,29 @@ impl Window {
                     .or_else(|| l.strip_prefix("kaiser="))
                 {
                     match b.parse::<f64>() {
+                        Ok(beta) if beta.is_finite() && beta > MAX_KAISER_BETA => {
+                            return Err(Error::input(
+                                "--window",
+                                format!(
+                                    "`{s}`: Kaiser beta {beta} is above the limit \
+                                     {MAX_KAISER_BETA} (its weight would sit in a few \
+                                     per cent of the segment), e.g. kaiser:9"
+                                ),
+                            ))
+                        }
                         Ok(beta) if beta.is_finite() && beta >= 0.0 => Window::Kaiser(beta),
                         _ => {
                             return Err(Error::input(
-                                "window",
+                                "--window",
                                 format!(
-                                "`{s}`: Kaiser beta must be a non-negative number, e.g. kaiser:9"
+                                "`{s}`: Kaiser beta must be a number from 0 to {MAX_KAISER_BETA}, e.g. kaiser:9"
                             ),
                             ))
                         }
                     }
                 } else {
                     return Err(Error::input(
-                        "window",
+                        "--window",
                         format!(
                             "unknown window `{s}`: expected hann, rect, nuttall, bh92 or kaiser:BETA"
                         ),
@@ -151,10 +169,9 @@ impl Window {
             // Periodic: first n points of the symmetric (n+1)-point window.
             let m = n + 1;
             let alpha = (m as f64 - 1.0) / 2.0;
-            let den = bessel_i0(beta);
+            let taper = KaiserTaper::new(beta);
             for (i, wi) in w.iter_mut().enumerate() {
-                let r = (i as f64 - alpha) / alpha;
-                *wi = bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / den;
+                *wi = taper.at((i as f64 - alpha) / alpha);
             }
         }
     }
@@ -179,24 +196,6 @@ pub fn phasors(theta: f64, re: &mut [f64], im: &mut [f64]) {
             i[k] = s0 * tr[k] + c0 * ti[k];
         }
     }
-}
-
-/// Modified Bessel function of the first kind, order 0 (power series; exact to rounding
-/// for the arguments windows use, beta up to a few hundred).
-pub fn bessel_i0(x: f64) -> f64 {
-    let q = 0.25 * x * x;
-    let mut term = 1.0;
-    let mut sum = 1.0;
-    let mut k = 1.0;
-    loop {
-        term *= q / (k * k);
-        sum += term;
-        if term < sum * 1e-17 {
-            break;
-        }
-        k += 1.0;
-    }
-    sum
 }
 
 /// Sums of a window, the numbers every normalisation needs.
