@@ -2,8 +2,7 @@
 
 use armlock::link::doppler::{
     dominant_sinusoid, load_doppler, run_chain, shipped_day, shipped_day_ref, shipped_doppler,
-    ChainConfig,
-    CubicSpline, Fir, SHIPPED_DAY_CSV,
+    ChainConfig, CubicSpline, Fir, SHIPPED_DAY_CSV,
 };
 use armlock::link::readers::{Kind, RangingData, ReaderReport};
 use realfft::RealFftPlanner;
@@ -318,8 +317,8 @@ fn shipped_day_figures() {
 /// would differ. The embedded text is checked to be the file's bytes first.
 #[test]
 fn load_doppler_from_disk_equals_the_shipped_day() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("data/grace-2010-07-27-range.csv");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/grace-2010-07-27-range.csv");
     assert_eq!(std::fs::read_to_string(&path).unwrap(), SHIPPED_DAY_CSV);
     let a = load_doppler(&path, &ChainConfig::default()).unwrap();
     let b = shipped_day().unwrap();

@@ -180,7 +180,6 @@ fn thomas(rows: &[[f64; 4]]) -> Vec<f64> {
 mod tests {
     use super::*;
 
-
     #[test]
     fn spline_reproduces_cubics_inside() {
         // A natural spline reproduces a straight line exactly.

@@ -125,7 +125,6 @@ pub fn doppler_from_rate(rate_m_s: &[f64], wavelength_m: f64) -> Vec<f64> {
     rate_m_s.iter().map(|r| -r / wavelength_m).collect()
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // The chain
 
