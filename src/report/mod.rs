@@ -2,16 +2,21 @@
 //!
 //! [`reproduce`] runs every part and writes `index.html` (self-contained), `report.md` with
 //! the figures as `*.svg`/`*.png`, `summary.json` (every number) and the runs under `runs/`.
-//! Each part is its own function taking the results it needs ([`freq`], [`sims`]); a part
+//! Each part is its own function taking the results it needs: the frequency domain
+//! ([`freq`]), the runs ([`runs`]), their numbers ([`metrics`]) and figures ([`sim_figures`]),
+//! and one ledger of the paper's claims ([`claims`]); a part
 //! whose inputs are not available in this build (e.g. no Doppler data) is replaced by a
 //! visible "not available in this build" note and the rest still works.
 //!
 //! Every number on the page is computed in the run; the only literal numbers are the paper's
 //! claims, quoted as the paper's.
 
+pub mod claims;
 pub mod freq;
+pub mod metrics;
 pub mod page;
-pub mod sims;
+pub mod runs;
+pub mod sim_figures;
 
 use crate::design::Design;
 use crate::link::doppler::{summarize, ChainConfig, ChainOutput};
@@ -213,7 +218,7 @@ fn to_value<T: serde::Serialize>(x: &T) -> Result<Value> {
 pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Outcome> {
     let t0 = Instant::now();
     let design = Design::load(&opts.design)?;
-    let plan = sims::RunPlan::new(opts.quick);
+    let plan = runs::RunPlan::new(opts.quick);
     let chain = shipped_chain()?;
     let dop = Some(chain.series.clone());
 
@@ -225,7 +230,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
             progress("finished the frequency-domain analysis");
             r
         },
-        || sims::run_all(&design, &table2, plan, &opts.out, dop.clone(), progress),
+        || runs::run_all(&design, &table2, plan, &opts.out, dop.clone(), progress),
     );
     let fr = fr?;
     let sr = sr?;
@@ -244,7 +249,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     );
     summary.insert("frequency_domain".into(), freq::summary(&fr)?);
 
-    let mut claims = freq::claims(&fr);
+    let mut claims = claims::freq_claims(&fr);
     let mut sections = Vec::new();
 
     // 1. Frequency domain.
@@ -265,23 +270,17 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     sections.push(doppler_section(Some(&chain), &mut summary)?);
     match &dop {
         Some(d) => {
-            let p = sims::pulling_estimate(&fr, d);
+            let p = metrics::pulling_estimate(&fr, d);
             summary.insert("doppler_pulling_estimate_hz".into(), json!(p));
-            claims.push(Claim {
-                quantity: "Doppler pulling estimate (eq. 3)".into(),
-                paper: "about 74 MHz".into(),
-                ours: format!("{} MHz", fmt_num(p * 1e-6)),
-                verdict: Verdict::judge(74e6, p, 0.25),
-                note: "round-trip Doppler through G/(1+L), RMS by Parseval (no spectral settings); the paper's PSD estimate depends on its resolution".into(),
-            });
+            claims.push(claims::pulling_claim(p));
         }
-        None => claims.push(freq::pulling_unavailable()),
+        None => claims.push(claims::pulling_unavailable()),
     }
 
     // 3-4. Simulations and spectra.
-    let sp = sims::spectra(&sr)?;
-    let nums = sims::numbers(&sr, &sp, &fr);
-    claims.extend(sims::claims(&sr, &nums));
+    let sp = metrics::spectra(&sr)?;
+    let nums = metrics::numbers(&sr, &sp, &fr);
+    claims.extend(claims::sim_claims(&sr, &nums));
     let mut s3 = Section::new("Simulations (paper Figs. 4 and 5)");
     s3.text(format!(
         "Runs (seed {} for all): {}. All simulations took {} s of wall-clock time.",
@@ -302,7 +301,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
             .join("; "),
         fmt_num(sr.wall_s)
     ));
-    s3.figure(sims::pulling_figure(&sr)?);
+    s3.figure(sim_figures::pulling_figure(&sr)?);
     // The round-trip Doppler's ASD for the budget's pulling curve.
     let dop_asd = {
         let rt: Vec<f64> = chain.series.one_way_hz.iter().map(|x| 2.0 * x).collect();
@@ -314,10 +313,10 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
         let w = welch(&rt, 1.0 / chain.series.dt, &cfg)?;
         Some((w.f[1..].to_vec(), w.asd()[1..].to_vec()))
     };
-    s3.figure(sims::asd_figure(&sp, &fr, dop_asd)?);
+    s3.figure(sim_figures::asd_figure(&sp, &fr, dop_asd)?);
     sections.push(s3);
     let mut s4 = Section::new("The literal Table II in the time domain");
-    s4.figure(sims::table2_figure(&sr, &fr, &nums.table2)?);
+    s4.figure(sim_figures::table2_figure(&sr, &fr, &nums.table2)?);
     sections.push(s4);
     let mut s5 = Section::new("Lock transient against the time of lock");
     if sr.lock_ensemble.is_empty() {
@@ -325,7 +324,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
             "The lock-time ensemble: {NOT_AVAILABLE} (needs the shipped Doppler day)."
         ));
     } else {
-        s5.figure(sims::lock_figure(&sr)?);
+        s5.figure(sim_figures::lock_figure(&sr)?);
     }
     sections.push(s5);
 
