@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use armlock::plot::{Figure, Legend, Panel, Series, Style};
+use armlock::sim::output::{read_npy, Npz};
 use armlock::spectral::{
     lpsd, stitch, Detrend, LpsdConfig, Method, Scaling, Spectrum, StitchConfig, WelchConfig,
     WelchPlanner, Window,
@@ -294,47 +295,12 @@ fn pick(fname: &str, available: &[String], channels: &[String]) -> Result<Vec<St
 
 fn read_npz(file: &Path, channels: &[String]) -> Result<Vec<(String, Vec<f64>)>> {
     let fname = file.display().to_string();
-    let f = std::fs::File::open(file).map_err(|e| Error::io(file, e))?;
-    let bad =
-        |e: ndarray_npy::ReadNpzError| Error::input(&fname, format!("not a readable .npz: {e}"));
-    let mut npz = ndarray_npy::NpzReader::new(f).map_err(bad)?;
-    let raw = npz.names().map_err(bad)?;
-    let names: Vec<String> = raw
-        .iter()
-        .map(|n| n.strip_suffix(".npy").unwrap_or(n).to_string())
-        .collect();
-    let mut out = Vec::new();
-    for c in pick(&fname, &names, channels)? {
-        let key = raw[names.iter().position(|n| *n == c).unwrap_or(0)].clone();
-        let arr: std::result::Result<ndarray::Array1<f64>, _> = npz.by_name(&key);
-        let x = match arr {
-            Ok(a) => a.to_vec(),
-            Err(_) => {
-                let a: ndarray::Array1<f32> = npz.by_name(&key).map_err(|e| {
-                    Error::input(
-                        format!("{fname}: {c}"),
-                        format!("expected a 1-D float array: {e}"),
-                    )
-                })?;
-                a.iter().map(|&v| v as f64).collect()
-            }
-        };
-        out.push((c, x));
-    }
-    Ok(out)
-}
-
-fn read_npy(file: &Path) -> Result<Vec<f64>> {
-    let fname = file.display().to_string();
-    let a: std::result::Result<ndarray::Array1<f64>, _> = ndarray_npy::read_npy(file);
-    match a {
-        Ok(a) => Ok(a.to_vec()),
-        Err(_) => {
-            let a: ndarray::Array1<f32> = ndarray_npy::read_npy(file)
-                .map_err(|e| Error::input(&fname, format!("expected a 1-D float .npy: {e}")))?;
-            Ok(a.iter().map(|&v| v as f64).collect())
-        }
-    }
+    let mut npz = Npz::open(file)?;
+    let names = npz.names().to_vec();
+    pick(&fname, &names, channels)?
+        .into_iter()
+        .map(|c| Ok((c.clone(), npz.array(&c)?)))
+        .collect()
 }
 
 fn read_csv(file: &Path, channels: &[String]) -> Result<Vec<(String, Vec<f64>)>> {

@@ -4,10 +4,12 @@
 use super::metrics::*;
 use crate::design::Design;
 use crate::link::DopplerSeries;
-use crate::sim::output::{DesignInfo, DopplerInfo, RunInfo, RunWriter, Saver, WriterOptions};
+use crate::sim::output::{
+    DesignInfo, DopplerInfo, RunData, RunInfo, RunWriter, Saver, WriterOptions,
+};
 use crate::sim::sink::{ch, Control, Outcome};
 use crate::sim::{DopplerInput, Model, SimConfig, Simulation};
-use crate::{Error, Result};
+use crate::Result;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -183,7 +185,7 @@ pub fn run_recorded(
     let result = sim.run(cfg.seed, &mut w, Control::default());
     let manifest = w.finish(&result)?;
     let outcome = result?;
-    let (t, data) = read_npz(dir, chans)?;
+    let (t, data) = read_run(dir, chans)?;
     Ok(RunResult {
         name: name.to_string(),
         model: cfg.model,
@@ -207,20 +209,13 @@ pub fn run_recorded(
     })
 }
 
-/// Reads `t` and the channels `chans` from `dir/run.npz`.
-fn read_npz(dir: &Path, chans: &[usize]) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
-    let p = dir.join("run.npz");
-    let f = std::fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
-    let bad = |e: ndarray_npy::ReadNpzError| Error::failed(format!("{}: {e}", p.display()));
-    let mut z = ndarray_npy::NpzReader::new(f).map_err(bad)?;
-    let mut get = |n: &str| -> Result<Vec<f64>> {
-        let a: ndarray::Array1<f64> = z.by_name(n).map_err(bad)?;
-        Ok(a.to_vec())
-    };
-    let t = get("t")?;
+/// Reads `t` and the channels `chans` back from the run in `dir`.
+fn read_run(dir: &Path, chans: &[usize]) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    let mut run = RunData::load(dir)?;
+    let t = run.channel("t")?;
     let data = chans
         .iter()
-        .map(|&c| get(crate::sim::sink::CHANNELS[c]))
+        .map(|&c| run.channel(crate::sim::sink::CHANNELS[c]))
         .collect::<Result<Vec<_>>>()?;
     Ok((t, data))
 }

@@ -34,12 +34,14 @@
 mod ensemble;
 mod manifest;
 mod npy;
+mod read;
 
 pub use ensemble::{parse_seeds, run_ensemble, seed_dir, EnsembleEntry, EnsembleManifest};
 pub use manifest::{
     write_json_atomic, ChannelInfo, DesignInfo, DopplerInfo, Manifest, MasterStats, RunInfo,
 };
 pub use npy::{header as npy_header, pack_npz, HEADER_LEN as NPY_HEADER_LEN};
+pub use read::{read_npy, read_npy_bytes, read_npy_from, Npz, RunData};
 
 use super::sink::Frame;
 use super::sink::{ch, FrameSink, Outcome, CHANNELS, NCHAN};
