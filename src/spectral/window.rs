@@ -5,12 +5,6 @@ pub use crate::filter::bessel_i0;
 use crate::filter::KaiserTaper;
 use crate::{Error, Result};
 
-/// The largest Kaiser beta [`Window::parse`] accepts (`--window kaiser:BETA`). The taper is
-/// computed for any finite beta (exp-scaled, no overflow), but near the centre it is
-/// `exp(-beta r^2 / 2)`: at beta = 1000 only about `n / 30` of a segment's `n` samples carry
-/// weight, and beyond that a window is more likely a typo than a design.
-pub const MAX_KAISER_BETA: f64 = 1000.0;
-
 /// A data window for spectral estimation.
 ///
 /// All windows are *periodic* (DFT-even): the `n`-point window is the first `n` points of
@@ -32,6 +26,12 @@ pub enum Window {
 }
 
 impl Window {
+    /// The largest Kaiser beta [`Window::parse`] accepts (`--window kaiser:BETA`). The taper is
+    /// computed for any finite beta (exp-scaled, no overflow), but near the centre it is
+    /// `exp(-beta r^2 / 2)`: at beta = 1000 only about `n / 20` of a segment's `n` samples carry
+    /// weight (`r < sqrt(2 / beta)`), and beyond that a window is more likely a typo than a design.
+    pub const MAX_KAISER_BETA: f64 = 1000.0;
+
     /// Parses `hann`, `rect`/`rectangular`/`boxcar`, `nuttall`/`nuttall4`,
     /// `bh92`/`blackmanharris`/`blackman-harris-92`, `kaiser:BETA` (or `kaiser` = beta 9).
     pub fn parse(s: &str) -> Result<Window> {
@@ -49,13 +49,14 @@ impl Window {
                     .or_else(|| l.strip_prefix("kaiser="))
                 {
                     match b.parse::<f64>() {
-                        Ok(beta) if beta.is_finite() && beta > MAX_KAISER_BETA => {
+                        Ok(beta) if beta.is_finite() && beta > Window::MAX_KAISER_BETA => {
                             return Err(Error::input(
                                 "--window",
                                 format!(
                                     "`{s}`: Kaiser beta {beta} is above the limit \
-                                     {MAX_KAISER_BETA} (its weight would sit in a few \
-                                     per cent of the segment), e.g. kaiser:9"
+                                     {} (its weight would sit in a few \
+                                     per cent of the segment), e.g. kaiser:9",
+                                    Window::MAX_KAISER_BETA
                                 ),
                             ))
                         }
@@ -64,7 +65,8 @@ impl Window {
                             return Err(Error::input(
                                 "--window",
                                 format!(
-                                "`{s}`: Kaiser beta must be a number from 0 to {MAX_KAISER_BETA}, e.g. kaiser:9"
+                                "`{s}`: Kaiser beta must be a number from 0 to {}, e.g. kaiser:9",
+                                Window::MAX_KAISER_BETA
                             ),
                             ))
                         }
