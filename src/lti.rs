@@ -69,8 +69,9 @@ impl Lti {
         }
     }
 
-    /// Whether every pole is in the open left half plane or at the origin/imaginary axis
-    /// (i.e. no right-half-plane pole). Used by the Nyquist criterion (P = 0).
+    /// Whether any pole lies strictly in the right half plane (`Re p > 0`): `true` means the
+    /// system is unstable by itself. Poles on the imaginary axis (integrators) do not count.
+    /// The Nyquist criterion as used here assumes `false` (P = 0).
     pub fn has_rhp_poles(&self) -> bool {
         self.poles().iter().any(|p| p.re > 0.0)
     }
@@ -104,5 +105,28 @@ mod tests {
         let s = Complex64::new(0.0, 3.0);
         assert_eq!(Lti::Sum(vec![a.clone(), b.clone()]).eval(s), 2.0 + s);
         assert_eq!(Lti::Product(vec![a, b]).eval(s), 2.0 * s);
+    }
+
+    #[test]
+    fn rhp_poles_are_those_with_positive_real_part() {
+        // H(s) = 1/(s - p): a pole at p = +1 rad/s grows as e^t, p = -1 decays, p = 0 is an
+        // integrator (marginal, not in the open RHP).
+        let one_pole = |p: f64| Lti::Zpk {
+            k: 1.0,
+            zeros: vec![],
+            poles: vec![Complex64::new(p, 0.0)],
+        };
+        assert!(one_pole(1.0).has_rhp_poles());
+        assert!(!one_pole(-1.0).has_rhp_poles());
+        assert!(!one_pole(0.0).has_rhp_poles());
+        // A complex pair at +0.1 +- 2i rad/s, found inside a product and a sum.
+        let pair = Lti::Zpk {
+            k: 1.0,
+            zeros: vec![],
+            poles: vec![Complex64::new(0.1, 2.0), Complex64::new(0.1, -2.0)],
+        };
+        assert!(Lti::Product(vec![one_pole(-1.0), pair.clone()]).has_rhp_poles());
+        assert!(Lti::Sum(vec![Lti::gain(1.0), pair]).has_rhp_poles());
+        assert!(!Lti::Sum(vec![one_pole(-1.0), one_pole(-2.0)]).has_rhp_poles());
     }
 }

@@ -1,11 +1,10 @@
 //! Doppler pulling: closed forms on synthetic inputs.
 
-mod response_common;
+use crate::common::response::*;
 use armlock::lti::Lti;
 use armlock::response::{
     pulling_from_psd, pulling_from_series, pulling_from_series_detrended, Arm, Loop,
 };
-use response_common::*;
 use std::f64::consts::PI;
 
 #[test]

@@ -1,11 +1,10 @@
 //! Closed-form checks of the figures of merit and the Nyquist verdict on simple loops.
 
-mod response_common;
+use crate::common::response::*;
 use armlock::response::{
     arm_magnitude, arm_nulls, frequency_grid, nyquist, stability_margins, Arm, GridSettings, Loop,
     MarginSettings,
 };
-use response_common::*;
 use std::f64::consts::PI;
 
 #[test]

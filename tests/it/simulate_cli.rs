@@ -6,6 +6,7 @@ use armlock::sim::output::{Manifest, NPY_HEADER_LEN};
 use ndarray::Array1;
 use ndarray_npy::NpzReader;
 use std::fs::File;
+use std::io::Read;
 use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -111,7 +112,32 @@ fn a_short_run_writes_npz_csv_and_a_complete_manifest() {
         .records()
         .count();
     assert_eq!(rows, 8000);
-    let _ = NPY_HEADER_LEN;
+    // Readers that seek straight to a column's data rely on the layout: every member is
+    // stored uncompressed, a .npy header of exactly NPY_HEADER_LEN bytes (read from the
+    // header's own length field), then the samples as little-endian f64.
+    let mut zip = zip::ZipArchive::new(File::open(dir.join("run.npz")).unwrap()).unwrap();
+    assert_eq!(zip.len(), a.len());
+    for (name, bits) in &a {
+        let member = format!("{}.npy", name.trim_end_matches(".npy"));
+        let mut f = zip.by_name(&member).unwrap();
+        assert_eq!(f.compression(), zip::CompressionMethod::Stored, "{member}");
+        let mut raw = Vec::new();
+        f.read_to_end(&mut raw).unwrap();
+        assert_eq!(&raw[..8], b"\x93NUMPY\x01\x00", "{member}");
+        let header = 10 + u16::from_le_bytes([raw[8], raw[9]]) as usize;
+        assert_eq!(header, NPY_HEADER_LEN, "{member}");
+        let dict = std::str::from_utf8(&raw[10..header]).unwrap();
+        assert!(
+            dict.contains("'descr': '<f8'") && dict.contains("(8000,)"),
+            "{dict}"
+        );
+        assert_eq!(raw.len(), NPY_HEADER_LEN + 8 * 8000, "{member}");
+        let data: Vec<u64> = raw[NPY_HEADER_LEN..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()).to_bits())
+            .collect();
+        assert_eq!(&data, bits, "{member}");
+    }
 }
 
 #[test]

@@ -3,9 +3,8 @@
 //! bands below are docs/model.md's roundings, not our output. Tight checks against an independent
 //! numpy computation are in `response_fixtures.rs`.
 
-mod response_common;
+use crate::common::response::*;
 use armlock::response::{frequency_grid, nyquist, stability_margins, Loop, MarginSettings};
-use response_common::*;
 
 fn within(x: f64, lo: f64, hi: f64, what: &str) {
     assert!(x >= lo && x <= hi, "{what} = {x}, expected in [{lo}, {hi}]");

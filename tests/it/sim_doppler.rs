@@ -2,11 +2,10 @@
 //! a run longer than the data is refused, and the lock transient at 1400 s into the day is
 //! of the size docs/model.md section 4 reports (about 80 MHz).
 
-mod sim_common;
+use crate::common::sim::*;
 use armlock::link::doppler::shipped_day;
 use armlock::sim::sink::{ch, Control, Frame, FrameSink, Outcome};
 use armlock::sim::{DopplerInput, Model, Simulation, Sources};
-use sim_common::*;
 use std::sync::Arc;
 
 struct Watch {

@@ -1,5 +1,4 @@
 //! Shared helper of the plot tests: reading back the polylines of an SVG.
-#![allow(dead_code)]
 
 use armlock::plot::Color;
 

@@ -3,10 +3,9 @@
 //! a brute-force dense grid (no root finder) to tolerances that follow from that grid's
 //! spacing (stated below).
 
-mod response_common;
+use crate::common::response::*;
 use armlock::response::{stability_margins, Loop, MarginSettings};
 use num_complex::Complex64;
-use response_common::*;
 
 fn fixture(name: &str) -> String {
     let p = format!("{}/fixtures/response/{name}", env!("CARGO_MANIFEST_DIR"));

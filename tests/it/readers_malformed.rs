@@ -6,7 +6,10 @@ use armlock::Error;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const KBR: &str = include_str!("../fixtures/doppler/KBR1B_2023-06-01_Y_04.txt");
+const KBR: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/fixtures/doppler/KBR1B_2023-06-01_Y_04.txt"
+));
 
 fn shipped_rows(n: usize) -> Vec<String> {
     (0..n)

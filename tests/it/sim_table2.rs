@@ -3,11 +3,10 @@
 //! economized run must grow at that rate and be stopped by the guard rail; `grace-fo`
 //! stays bounded.
 
-mod sim_common;
+use crate::common::sim::*;
 use armlock::sim::sink::{ch, Control, Frame, FrameSink, Outcome};
 use armlock::sim::{Model, SimConfig, Simulation};
 use num_complex::Complex64;
-use sim_common::*;
 
 /// Averages `master` over blocks of `n` samples (a 1 Hz series at 4 kHz), and the largest
 /// |master| seen.

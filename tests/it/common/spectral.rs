@@ -1,5 +1,4 @@
 //! Shared helper of the spectral tests: seeded white Gaussian noise.
-#![allow(dead_code)]
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};

@@ -17,10 +17,9 @@
 //! differenced (the same filter on both: it cancels in the ratio) to flatten the random
 //! walk's spectrum.
 
-mod sim_common;
+use crate::common::sim::*;
 use armlock::sim::sink::{ch, Control, Outcome};
 use armlock::sim::{Model, Simulation, Sources};
-use sim_common::*;
 use std::f64::consts::PI;
 
 /// Runs `cfg` and keeps the listed channels.

@@ -1,9 +1,8 @@
 //! Noise budget: the paths in closed form, and docs/model.md's claim that the repeater residual
 //! (about 1.1 Hz/sqrt(Hz) white, amplified by 1/|T_arm|) dominates near 1 to 3 Hz.
 
-mod response_common;
+use crate::common::response::*;
 use armlock::response::{arm_magnitude, noise_budget, BudgetInputs, Loop};
-use response_common::*;
 
 #[test]
 fn repeater_residual_dominates_near_1_to_3_hz() {

@@ -1,6 +1,5 @@
 //! Shared helpers of the sim tests: a sink keeping chosen channels, a Welch estimator
 //! (independent of the spectral module), band averages, a sine fit.
-#![allow(dead_code)]
 
 use armlock::design::Design;
 use armlock::sim::sink::{Frame, FrameSink};

@@ -1,24 +1,31 @@
 //! Bounded memory: the writer allocates nothing per sample, so its heap use after 1e7 frames
 //! is what it was after the first block (a counting global allocator measures it).
-//! One test only in this binary, so nothing else allocates while it measures.
+//! All tests share this binary, so the allocator counts per thread: the writer runs on the
+//! test's own thread, and other tests allocating in parallel do not move its counts.
 
 use armlock::sim::output::{Downsample, RunInfo, RunWriter, WriterOptions};
 use armlock::sim::sink::{Frame, FrameSink, Outcome, NCHAN};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Const-initialised, no destructor: usable inside the allocator without allocating.
+    // Signed: a block allocated on another thread may be freed here.
+    static LIVE: Cell<isize> = const { Cell::new(0) };
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let live = LIVE.fetch_add(l.size(), Ordering::Relaxed) + l.size();
-        PEAK.fetch_max(live, Ordering::Relaxed);
+        let live = LIVE.get() + l.size() as isize;
+        LIVE.set(live);
+        PEAK.set(PEAK.get().max(live));
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
+        LIVE.set(LIVE.get() - l.size() as isize);
         unsafe { System.dealloc(p, l) }
     }
 }
@@ -64,14 +71,14 @@ fn heap_use_does_not_grow_with_the_run_length() {
         w.push(&frame).unwrap();
         if k == 99_999 || k == 999_999 {
             w.checkpoint().unwrap();
-            PEAK.store(LIVE.load(Ordering::Relaxed), Ordering::Relaxed);
+            PEAK.set(LIVE.get());
         }
         if k == 999_999 || k == 9_999_999 {
-            peak_after.push(PEAK.load(Ordering::Relaxed));
+            peak_after.push(PEAK.get());
         }
     }
     assert_eq!(w.buffer_capacity(), cap0);
-    let live_end = LIVE.load(Ordering::Relaxed);
+    let live_end = LIVE.get();
     // Peak between 1e6 and 1e7 frames (9e6 frames, 9000 saved samples, 35 checkpoints)
     // against the peak between 1e5 and 1e6 frames: the same transient allocations.
     let (p1, p2) = (peak_after[0], peak_after[1]);

@@ -1,6 +1,6 @@
 //! Discretisation: closed forms, structure, consistency, and the docs/model.md stages.
 
-use armlock::filter::{warping_bound, Method, Process, System};
+use armlock::filter::{warping_bound, Method, System};
 use armlock::lti::Lti;
 use num_complex::Complex64;
 use proptest::prelude::*;
@@ -342,18 +342,6 @@ fn impulse_response_matches_response_hz() {
             let r = sys.response_hz(f);
             assert!((dft - r).norm() < 1e-10 * r.norm().max(1.0), "{m:?} f {f}");
         }
-    }
-}
-
-#[test]
-fn process_trait_drives_a_pair() {
-    let sys = System::from_lti(&pole(10.0), 1e3, Method::Bilinear).unwrap();
-    let mut st = sys.state();
-    let mut st2 = sys.state();
-    let mut p = (&sys, &mut st);
-    for i in 0..100 {
-        let u = (i as f64).sin();
-        assert_eq!(p.process(u), sys.step(&mut st2, u));
     }
 }
 

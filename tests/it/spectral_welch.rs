@@ -1,8 +1,7 @@
 //! Welch: white-noise level against the chi-squared bound, sine amplitude against the
 //! window's scalloping loss, coloured noise against |H| * ASD, bad input.
 
-mod spectral_common;
-use spectral_common::white;
+use crate::common::spectral::white;
 
 use armlock::spectral::{
     chi2_quantile_wh, welch, Detrend, Scaling, WelchConfig, Window, WindowSums,

@@ -1,8 +1,7 @@
 //! LPSD and Welch on noise of known spectrum: white noise, random walk (1/f ASD) and
 //! double integration (f^-2 ASD) over four decades; the rectangular window's leakage.
 
-mod spectral_common;
-use spectral_common::white;
+use crate::common::spectral::white;
 
 use armlock::spectral::{
     chi2_quantile_wh, lpsd, welch, Detrend, LpsdConfig, Spectrum, WelchConfig, Window,

@@ -4,8 +4,14 @@ use armlock::link::readers::{
     parse_l1b, read_str, FlagClass, FlagPolicy, Kind, L1bQuantity, ReadOptions,
 };
 
-const KBR: &str = include_str!("../fixtures/doppler/KBR1B_2023-06-01_Y_04.txt");
-const LRI: &str = include_str!("../fixtures/doppler/LRI1B_2023-06-01_Y_04.txt");
+const KBR: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/fixtures/doppler/KBR1B_2023-06-01_Y_04.txt"
+));
+const LRI: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/fixtures/doppler/LRI1B_2023-06-01_Y_04.txt"
+));
 
 /// Column names straight from the header text, independently of the reader: the
 /// `    - name:` lines of the `variables:` block, with their "Nth column" comments.

@@ -144,7 +144,7 @@ fn measured_response(fir: &Fir, n_fft: usize) -> Vec<f64> {
 
 #[test]
 fn fir_matches_scipy_firwin() {
-    let text = include_str!("../fixtures/doppler/fir_bartlett_128_0p3_10hz.csv");
+    let text = include_str!("../../fixtures/doppler/fir_bartlett_128_0p3_10hz.csv");
     let want: Vec<f64> = text
         .lines()
         .filter(|l| !l.starts_with('#'))
@@ -331,7 +331,7 @@ fn load_doppler_defaults_to_shipped_day() {
 #[test]
 fn kbr_range_and_range_rate_agree() {
     use armlock::link::readers::{read_str, L1bQuantity, ReadOptions};
-    let kbr = include_str!("../fixtures/doppler/KBR1B_2023-06-01_Y_04.txt");
+    let kbr = include_str!("../../fixtures/doppler/KBR1B_2023-06-01_Y_04.txt");
     let cfg = ChainConfig::default();
     let a = run_chain(read_str(kbr, "kbr", &ReadOptions::default()).unwrap(), &cfg).unwrap();
     let opts = ReadOptions {

@@ -1,8 +1,7 @@
 //! `armlock asd` end to end: reading .npz + manifest, CSV and plain text, the outputs,
 //! and bad input (exit code 2 with the problem named).
 
-mod spectral_common;
-use spectral_common::white;
+use crate::common::spectral::white;
 
 use std::path::Path;
 use std::process::Command;

@@ -1,8 +1,7 @@
 //! Rendering with the embedded font: PNG size and content, SVG text, line breaks at NaN.
 
-mod plot_common;
+use crate::common::plot::polylines;
 use armlock::plot::{Color, Figure, Panel, Series, Style, PALETTE};
-use plot_common::polylines;
 
 fn asd_figure() -> Figure {
     let f: Vec<f64> = (1..=500).map(|i| i as f64 * 0.02).collect();

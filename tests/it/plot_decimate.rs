@@ -1,8 +1,7 @@
 //! Min/max decimation keeps every bucket's extremes; long series give small SVGs.
 
-mod plot_common;
+use crate::common::plot::polylines;
 use armlock::plot::{decimate_minmax, Color, Figure, Panel, Series};
-use plot_common::polylines;
 use proptest::prelude::*;
 
 fn bucket(x: f64, r: (f64, f64), n: usize) -> i64 {

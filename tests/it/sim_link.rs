@@ -2,12 +2,11 @@
 //! repeater's tracking response, the repeater loop's digital crossing, reproducibility,
 //! the guard rail and bad input.
 
-mod sim_common;
+use crate::common::sim::*;
 use armlock::link::DopplerSeries;
 use armlock::sim::sink::{ch, Control, Outcome, VecSink};
 use armlock::sim::{DopplerInput, Model, SimConfig, Simulation, Sources};
 use num_complex::Complex64;
-use sim_common::*;
 use std::f64::consts::PI;
 
 /// grace-fo hifi, master loop open, noise off: the Doppler is the only input.

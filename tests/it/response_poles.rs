@@ -1,10 +1,9 @@
 //! Growing closed-loop poles: checked on the exact transcendental equation, independently of
 //! the code's own residual, and against the Nyquist count.
 
-mod response_common;
+use crate::common::response::*;
 use armlock::response::{frequency_grid, growing_poles, nyquist, Arm, GridSettings, Loop};
 use num_complex::Complex64;
-use response_common::*;
 use std::f64::consts::PI;
 
 #[test]

@@ -1,7 +1,6 @@
 //! Multi-rate stitching of two runs of the same white process at 10 Hz and 1 kHz.
 
-mod spectral_common;
-use spectral_common::white;
+use crate::common::spectral::white;
 
 use armlock::spectral::{chi2_quantile_wh, lpsd, stitch, LpsdConfig, StitchConfig};
 

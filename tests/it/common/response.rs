@@ -1,7 +1,6 @@
 //! Shared helpers for the response tests: the presets built by hand from docs/model.md's Table II
 //! (zpk convention: a stage `k prod(s + 2 pi z) / prod(s + 2 pi p)`, roots at `-2 pi f_Hz`),
 //! independently of the design-file code.
-#![allow(dead_code)]
 
 use armlock::lti::Lti;
 use num_complex::Complex64;

@@ -1,0 +1,7 @@
+//! Helpers shared by several test modules.
+#![allow(dead_code)]
+
+pub mod plot;
+pub mod response;
+pub mod sim;
+pub mod spectral;
