@@ -3,11 +3,10 @@
 //! economized run must grow at that rate and be stopped by the guard rail; `grace-fo`
 //! stays bounded.
 
-mod sim_common;
+use crate::common::sim::*;
 use armlock::sim::sink::{ch, Control, Frame, FrameSink, Outcome};
 use armlock::sim::{Model, SimConfig, Simulation};
 use num_complex::Complex64;
-use sim_common::*;
 
 /// The system's stability warning for the preset's economized model.
 fn warning(name: &str) -> Option<String> {
