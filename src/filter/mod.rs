@@ -99,17 +99,18 @@ impl Method {
     }
 }
 
-/// One-in-one-out processing (idsp style), e.g. for `(&System, &mut SystemState)` pairs.
+/// One-in-one-out processing (quartiq idsp style): the configuration `self` is immutable and
+/// shared, the mutable state is separate, so one configuration drives any number of runs.
+///
+/// The models step their filters through this trait ([`System`] and the simulation's
+/// two-half blocks implement it).
 pub trait Process {
-    /// Feed one input sample, get one output sample.
-    fn process(&mut self, x: f64) -> f64;
-}
-
-impl Process for (&System, &mut SystemState) {
-    #[inline]
-    fn process(&mut self, x: f64) -> f64 {
-        self.0.step(self.1, x)
-    }
+    /// The per-run mutable state.
+    type State;
+    /// A fresh state (as if the input had been zero forever).
+    fn state(&self) -> Self::State;
+    /// Feeds one input sample `x`, advances `state` and returns the output sample.
+    fn process(&self, state: &mut Self::State, x: f64) -> f64;
 }
 
 /// A rigorous bound on the relative warping error `|H_d(f) / H(f) - 1|` of the discretisation

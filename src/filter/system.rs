@@ -478,6 +478,19 @@ impl FirstOrderChain {
     }
 }
 
+impl super::Process for System {
+    type State = SystemState;
+
+    fn state(&self) -> SystemState {
+        System::state(self)
+    }
+
+    #[inline(always)]
+    fn process(&self, st: &mut SystemState, x: f64) -> f64 {
+        self.step(st, x)
+    }
+}
+
 /// The mutable state of a [`System`] (all zeros when created).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SystemState {

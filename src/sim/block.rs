@@ -7,7 +7,7 @@
 //! after one step from zero with `u = 1`. The result equals `step(u)` up to rounding (and is
 //! itself deterministic, so runs stay bit-for-bit reproducible).
 
-use crate::filter::{System, SystemState};
+use crate::filter::{Process, System, SystemState};
 
 #[derive(Debug, Clone)]
 pub(crate) struct Block {
@@ -36,7 +36,7 @@ impl Block {
     /// First half: advances with zero input and returns the free response `f`.
     #[inline(always)]
     pub(crate) fn free_step(&self, st: &mut SystemState) -> f64 {
-        self.sys.step(st, 0.0)
+        self.sys.process(st, 0.0)
     }
 
     /// Second half: adds the input `u` of the same sample (output was `d u + f`).

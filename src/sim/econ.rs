@@ -11,9 +11,9 @@
 
 use super::block::Block;
 use super::config::{stream, SimConfig};
-use super::sink::Frame;
-use super::Core;
-use crate::filter::{Method, System, SystemState};
+use super::sink::{ch, grace_channels, ChannelSet, Frame, NCHAN};
+use super::SimModel;
+use crate::filter::{Method, Process, System, SystemState};
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::Result;
 
@@ -42,7 +42,8 @@ pub struct EconState {
 }
 
 impl Econ {
-    pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
+    /// Discretises the filters of `cfg` at `cfg.fs`.
+    pub fn new(cfg: &SimConfig) -> Result<Self> {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
         let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
@@ -66,9 +67,11 @@ impl Econ {
     }
 }
 
-impl Core for Econ {
+impl SimModel<NCHAN> for Econ {
     type State = EconState;
-    const HAS_REPEATER: bool = false;
+    // The repeater channels are NaN here (issue 14 item 18). A model may declare any width,
+    // so econ could drop them (a 6-channel set); not done yet because run.npz would change.
+    const CHANNELS: ChannelSet<NCHAN> = grace_channels(&[ch::MASTER]);
 
     fn state(&self, seed: u64) -> EconState {
         EconState {
@@ -113,7 +116,7 @@ impl Core for Econ {
             let cmd = nu - nfm;
             [nu, nfm, err, cmd, f64::NAN, err + hold, f64::NAN, rt]
         } else {
-            let beat = self.arm.sys.step(&mut st.arm, nfm) - rt + shm;
+            let beat = self.arm.sys.process(&mut st.arm, nfm) - rt + shm;
             [nfm, nfm, beat, 0.0, f64::NAN, beat, f64::NAN, rt]
         }
     }

@@ -20,8 +20,8 @@
 
 use super::block::Block;
 use super::config::{stream, SimConfig};
-use super::sink::Frame;
-use super::Core;
+use super::sink::{ch, grace_channels, ChannelSet, Frame, NCHAN};
+use super::SimModel;
 use crate::filter::{Method, System, SystemState};
 use crate::link::delay::DelayLine;
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
@@ -64,7 +64,8 @@ pub struct HifiState {
 }
 
 impl Hifi {
-    pub(crate) fn new(cfg: &SimConfig) -> Result<Self> {
+    /// Discretises the filters of `cfg` at `cfg.fs`.
+    pub fn new(cfg: &SimConfig) -> Result<Self> {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
         let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
@@ -100,9 +101,9 @@ fn draw(on: bool, src: &PowerLawNoise, st: &mut NoiseState) -> f64 {
     }
 }
 
-impl Core for Hifi {
+impl SimModel<NCHAN> for Hifi {
     type State = HifiState;
-    const HAS_REPEATER: bool = true;
+    const CHANNELS: ChannelSet<NCHAN> = grace_channels(&[ch::MASTER, ch::REPEATER]);
 
     fn state(&self, seed: u64) -> HifiState {
         HifiState {

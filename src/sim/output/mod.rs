@@ -2,8 +2,9 @@
 //!
 //! [`RunWriter`] is a [`FrameSink`]: a model pushes one [`Frame`] per simulation sample and
 //! the writer either keeps every sample ([`FullRate`]) or passes the frames through an
-//! anti-alias decimator (any [`Downsample`]), then appends the time stamp `t` and the eight
-//! channels to one raw `.npy` column file each, in large blocks (no I/O per sample; memory
+//! anti-alias decimator (any [`Downsample`]), then appends the time stamp `t` and the
+//! channels (any width `N`, named by the model's [`ChannelSet`]; by default the eight of
+//! [`CHANNELS`]) to one raw `.npy` column file each, in large blocks (no I/O per sample; memory
 //! is bounded whatever the duration). [`RunWriter::finish`] packs the columns into
 //! `run.npz` (numpy: `np.load('run.npz')['master']`) and writes the final `manifest.json`.
 //!
@@ -41,8 +42,7 @@ pub use manifest::{
 };
 pub use npy::{header as npy_header, pack_npz, HEADER_LEN as NPY_HEADER_LEN};
 
-use super::sink::Frame;
-use super::sink::{ch, FrameSink, Outcome, CHANNELS, NCHAN};
+use super::sink::{grace_channels, ChannelSet, Frame, FrameSink, Outcome, NCHAN};
 use crate::{Error, Result};
 use npy::Column;
 use std::fs::File;
@@ -59,12 +59,12 @@ pub const BLOCK: usize = 8192;
 /// Input samples between looks at the wall clock (for checkpoints); a power of two.
 const TICK: u64 = 1 << 18;
 
-/// A streaming rate reducer for frames: the writer's anti-alias stage.
+/// A streaming rate reducer for `N`-channel frames: the writer's anti-alias stage.
 ///
 /// Implementations keep their state inside (one per run); the hot loop is monomorphised.
-pub trait Downsample {
+pub trait Downsample<const N: usize = NCHAN> {
     /// Takes the next input frame; returns an output frame when one is due.
-    fn push<'a>(&'a mut self, frame: &'a Frame) -> Option<&'a Frame>;
+    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>>;
     /// Output rate, given the input rate `fs_in`, Hz.
     fn rate_out(&self, fs_in: f64) -> f64;
     /// Delay of the outputs, s: the output produced right after input sample `n` (at time
@@ -76,9 +76,9 @@ pub trait Downsample {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FullRate;
 
-impl Downsample for FullRate {
+impl<const N: usize> Downsample<N> for FullRate {
     #[inline(always)]
-    fn push<'a>(&'a mut self, frame: &'a Frame) -> Option<&'a Frame> {
+    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>> {
         Some(frame)
     }
     fn rate_out(&self, fs_in: f64) -> f64 {
@@ -89,7 +89,7 @@ impl Downsample for FullRate {
     }
 }
 
-/// The filter crate's anti-alias [`Decimator`](crate::filter::Decimator) on all eight
+/// The filter crate's anti-alias [`Decimator`](crate::filter::Decimator) on all `N`
 /// channels (passband flat to 0.4 of the output rate within 0.01 dB, stopband >= 100 dB).
 ///
 /// Frames are collected into blocks whose length divides the decimation ratio and run
@@ -97,22 +97,30 @@ impl Downsample for FullRate {
 /// block, so nothing is held back, and the block loop is 2.6 times as fast as pushing each
 /// frame as the model writes it (4.9 against 12.9 ns per frame, 4 kHz -> 10 Hz).
 #[derive(Debug, Clone)]
-pub struct Decimate {
+pub struct Decimate<const N: usize = NCHAN> {
     dec: crate::filter::Decimator,
     st: crate::filter::DecimatorState,
-    buf: Vec<Frame>,
+    buf: Vec<Frame<N>>,
     len: usize,
-    out: Frame,
+    out: Frame<N>,
 }
 
 /// Longest block of frames collected before a decimator run.
 const MAX_BLOCK: usize = 512;
 
 impl Decimate {
-    /// From `fs_in` to `fs_out` Hz (an error unless the filter module can make that ratio).
+    /// From `fs_in` to `fs_out` Hz for the 8 GRACE-FO channels (an error unless the filter
+    /// module can make that ratio).
     pub fn new(fs_in: f64, fs_out: f64) -> Result<Self> {
+        Self::with_width(fs_in, fs_out)
+    }
+}
+
+impl<const N: usize> Decimate<N> {
+    /// From `fs_in` to `fs_out` Hz for `N` channels.
+    pub fn with_width(fs_in: f64, fs_out: f64) -> Result<Self> {
         let dec = crate::filter::Decimator::new(fs_in, fs_out)?;
-        let st = dec.state(NCHAN);
+        let st = dec.state(N);
         let d = dec.ratio();
         let block = (1..=MAX_BLOCK.min(d))
             .rev()
@@ -121,9 +129,9 @@ impl Decimate {
         Ok(Decimate {
             dec,
             st,
-            buf: vec![[0.0; NCHAN]; block],
+            buf: vec![[0.0; N]; block],
             len: 0,
-            out: [0.0; NCHAN],
+            out: [0.0; N],
         })
     }
 
@@ -133,9 +141,9 @@ impl Decimate {
     }
 }
 
-impl Downsample for Decimate {
+impl<const N: usize> Downsample<N> for Decimate<N> {
     #[inline(always)]
-    fn push<'a>(&'a mut self, frame: &'a Frame) -> Option<&'a Frame> {
+    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>> {
         self.buf[self.len] = *frame;
         self.len += 1;
         if self.len < self.buf.len() {
@@ -146,7 +154,7 @@ impl Downsample for Decimate {
         // output.
         let mut got = false;
         let out = &mut self.out;
-        self.dec.push_block8(&mut self.st, &self.buf, |_, y| {
+        self.dec.push_block(&mut self.st, &self.buf, |_, y| {
             out.copy_from_slice(y);
             got = true;
         });
@@ -163,25 +171,33 @@ impl Downsample for Decimate {
 /// What the CLI saves with: every sample, or decimated (one type, chosen at run time; the
 /// `match` per sample is perfectly predicted).
 #[derive(Debug, Clone)]
-pub enum Saver {
+pub enum Saver<const N: usize = NCHAN> {
     Full(FullRate),
-    Decimated(Box<Decimate>),
+    Decimated(Box<Decimate<N>>),
 }
 
 impl Saver {
-    /// `save_rate_hz` `None` or equal to `fs_in`: full rate; otherwise a [`Decimate`].
+    /// `save_rate_hz` `None` or equal to `fs_in`: full rate; otherwise a [`Decimate`]
+    /// (8 channels).
     pub fn new(fs_in: f64, save_rate_hz: Option<f64>) -> Result<Self> {
+        Self::with_width(fs_in, save_rate_hz)
+    }
+}
+
+impl<const N: usize> Saver<N> {
+    /// [`Saver::new`] for `N` channels.
+    pub fn with_width(fs_in: f64, save_rate_hz: Option<f64>) -> Result<Self> {
         match save_rate_hz {
             None => Ok(Saver::Full(FullRate)),
             Some(r) if r == fs_in => Ok(Saver::Full(FullRate)),
-            Some(r) => Ok(Saver::Decimated(Box::new(Decimate::new(fs_in, r)?))),
+            Some(r) => Ok(Saver::Decimated(Box::new(Decimate::with_width(fs_in, r)?))),
         }
     }
 }
 
-impl Downsample for Saver {
+impl<const N: usize> Downsample<N> for Saver<N> {
     #[inline(always)]
-    fn push<'a>(&'a mut self, frame: &'a Frame) -> Option<&'a Frame> {
+    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>> {
         match self {
             Saver::Full(f) => f.push(frame),
             Saver::Decimated(d) => d.push(frame),
@@ -189,13 +205,13 @@ impl Downsample for Saver {
     }
     fn rate_out(&self, fs_in: f64) -> f64 {
         match self {
-            Saver::Full(f) => f.rate_out(fs_in),
+            Saver::Full(f) => Downsample::<N>::rate_out(f, fs_in),
             Saver::Decimated(d) => d.rate_out(fs_in),
         }
     }
     fn delay_s(&self) -> f64 {
         match self {
-            Saver::Full(f) => f.delay_s(),
+            Saver::Full(f) => Downsample::<N>::delay_s(f),
             Saver::Decimated(d) => d.delay_s(),
         }
     }
@@ -265,7 +281,7 @@ impl Stats {
 
 /// Everything of the writer except the decimator (split so the decimator's output can be
 /// borrowed while the columns are written).
-struct Outputs {
+struct Outputs<const N: usize> {
     dir: PathBuf,
     parts_dir: PathBuf,
     cols: Vec<Column>,
@@ -276,6 +292,10 @@ struct Outputs {
     n_out: u64,
     in_block: usize,
     stats: Stats,
+    /// The channel the statistics follow.
+    stats_ch: usize,
+    /// A CSV row (`t` then the channels), allocated once.
+    row: Vec<f64>,
     manifest: Manifest,
     started: Instant,
     last_checkpoint: Instant,
@@ -283,15 +303,33 @@ struct Outputs {
 }
 
 /// Streams a run to a directory: a [`FrameSink`] with bounded memory. See the module docs.
-pub struct RunWriter<D: Downsample = FullRate> {
+pub struct RunWriter<D = FullRate, const N: usize = NCHAN> {
     down: D,
-    out: Outputs,
+    out: Outputs<N>,
 }
 
 impl<D: Downsample> RunWriter<D> {
     /// Creates (or reuses) `dir`, its column files and a `manifest.json` with status
-    /// `running`. `info.sample_rate_hz` is the rate frames will be pushed at.
+    /// `running`, for the GRACE-FO models' 8 channels. `info.sample_rate_hz` is the rate
+    /// frames will be pushed at.
     pub fn create(dir: &Path, info: RunInfo, down: D, opts: WriterOptions) -> Result<Self> {
+        // Both GRACE-FO models' sets have the same names; statistics of the master laser.
+        const GRACE: ChannelSet<NCHAN> = grace_channels(&[0]);
+        Self::create_for(dir, info, down, opts, &GRACE)
+    }
+}
+
+impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
+    /// [`RunWriter::create`] for a model with the channel set `channels`: one column per
+    /// channel, named and with units as declared there; the manifest's statistics follow
+    /// [`ChannelSet::stats_channel`].
+    pub fn create_for(
+        dir: &Path,
+        info: RunInfo,
+        down: D,
+        opts: WriterOptions,
+        channels: &ChannelSet<N>,
+    ) -> Result<Self> {
         let fs_in = info.sample_rate_hz;
         if !(fs_in.is_finite() && fs_in > 0.0) {
             return Err(Error::input(
@@ -308,7 +346,7 @@ impl<D: Downsample> RunWriter<D> {
                 std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
             }
         }
-        let names: Vec<&str> = std::iter::once("t").chain(CHANNELS).collect();
+        let names: Vec<&str> = std::iter::once("t").chain(channels.names).collect();
         let cols = names
             .iter()
             .map(|n| Column::create(&parts_dir.join(format!("{n}.npy")), BLOCK))
@@ -319,9 +357,10 @@ impl<D: Downsample> RunWriter<D> {
             let mut w = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, f));
             let header: Vec<String> = std::iter::once("t [s]".to_string())
                 .chain(
-                    CHANNELS
+                    channels
+                        .names
                         .iter()
-                        .zip(UNITS)
+                        .zip(channels.units)
                         .map(|(c, u)| format!("{c} [{u}]")),
                 )
                 .collect();
@@ -341,7 +380,7 @@ impl<D: Downsample> RunWriter<D> {
             decimator_delay_s: down.delay_s(),
             channels: names
                 .iter()
-                .zip(std::iter::once("s").chain(UNITS))
+                .zip(std::iter::once("s").chain(channels.units))
                 .map(|(n, u)| ChannelInfo {
                     name: n.to_string(),
                     unit: u.to_string(),
@@ -364,6 +403,8 @@ impl<D: Downsample> RunWriter<D> {
             n_out: 0,
             in_block: 0,
             stats: Stats::new(),
+            stats_ch: channels.stats_channel(),
+            row: vec![0.0; N + 1],
             manifest,
             started: now,
             last_checkpoint: now,
@@ -458,20 +499,20 @@ pub fn status_of(result: &Result<Outcome>, guard_hz: Option<f64>) -> (bool, Stri
     }
 }
 
-impl Outputs {
+impl<const N: usize> Outputs<N> {
     #[inline(always)]
-    fn write(&mut self, n: u64, y: &Frame) -> Result<()> {
+    fn write(&mut self, n: u64, y: &Frame<N>) -> Result<()> {
         let t = n as f64 / self.fs_in - self.delay_s;
         self.cols[0].push(t);
         for (c, &x) in self.cols[1..].iter_mut().zip(y.iter()) {
             c.push(x);
         }
-        self.stats.add(y[ch::MASTER]);
+        self.stats.add(y[self.stats_ch]);
         if let Some((p, w)) = &mut self.csv {
-            let mut row = [0.0; NCHAN + 1];
+            let row = &mut self.row;
             row[0] = t;
             row[1..].copy_from_slice(y);
-            w.serialize(row)
+            w.serialize(&row[..])
                 .map_err(|e| Error::io(&*p, std::io::Error::other(e)))?;
         }
         self.n_out += 1;
@@ -533,9 +574,9 @@ impl Outputs {
     }
 }
 
-impl<D: Downsample> FrameSink for RunWriter<D> {
+impl<const N: usize, D: Downsample<N>> FrameSink<N> for RunWriter<D, N> {
     #[inline(always)]
-    fn push(&mut self, frame: &Frame) -> Result<()> {
+    fn push(&mut self, frame: &Frame<N>) -> Result<()> {
         let n = self.out.n_in;
         self.out.n_in = n + 1;
         if let Some(y) = self.down.push(frame) {
