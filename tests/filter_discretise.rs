@@ -345,15 +345,24 @@ fn impulse_response_matches_response_hz() {
     }
 }
 
+/// `Process` (what the models call) against the closed-form bilinear recursion of
+/// `w / (s + w)`: `y[n] = a y[n-1] + b (u[n] + u[n-1])`, `a = (c - w)/(c + w)`,
+/// `b = w/(c + w)`, `c = 2 fs`; two states of one configuration stay independent.
 #[test]
-fn process_trait_drives_a_pair() {
-    let sys = System::from_lti(&pole(10.0), 1e3, Method::Bilinear).unwrap();
-    let mut st = sys.state();
-    let mut st2 = sys.state();
-    let mut p = (&sys, &mut st);
-    for i in 0..100 {
-        let u = (i as f64).sin();
-        assert_eq!(p.process(u), sys.step(&mut st2, u));
+fn process_trait_is_the_bilinear_recursion() {
+    let (f, fs) = (10.0, 1e3);
+    let sys = System::from_lti(&pole(f), fs, Method::Bilinear).unwrap();
+    let (w, c) = (2.0 * PI * f, 2.0 * fs);
+    let (a, b) = ((c - w) / (c + w), w / (c + w));
+    let (mut st, mut other) = (Process::state(&sys), Process::state(&sys));
+    let (mut y_prev, mut u_prev) = (0.0, 0.0);
+    for i in 0..2000 {
+        let u = (i as f64 * 0.37).sin() + 0.5;
+        let want = a * y_prev + b * (u + u_prev);
+        let got = sys.process(&mut st, u);
+        assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "{i}: {got} {want}");
+        assert_eq!(sys.process(&mut other, 0.0), 0.0);
+        (y_prev, u_prev) = (want, u);
     }
 }
 

@@ -38,6 +38,8 @@ pub mod econ;
 pub mod hifi;
 pub mod output;
 pub mod sink;
+#[cfg(test)]
+mod width_tests;
 
 pub use config::{DopplerInput, Model, NoiseSpec, SimConfig, Sources};
 pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop, Paths};

@@ -316,4 +316,65 @@ mod tests {
             }
         }
     }
+
+    /// Every width's const-generic paths (per frame, per block, AVX2 or portable) give the
+    /// bits of decimating each channel alone through the slice path, which shares none of
+    /// the generic code: channels never mix, so the widths 3 and 8 must agree with it.
+    #[test]
+    fn generic_widths_equal_channel_by_channel_bit_for_bit() {
+        fn check<const N: usize>(fs_in: f64, fs_out: f64, next: &mut impl FnMut() -> f64) {
+            let fast = Decimator::new(fs_in, fs_out).unwrap();
+            let mut slow = fast.clone();
+            slow.avx2 = false;
+            let frames: Vec<[f64; N]> = (0..2 * fast.ratio() + 555)
+                .map(|_| std::array::from_fn(|_| next()))
+                .collect();
+            let mut want: Vec<(usize, Vec<u64>)> = vec![];
+            let mut singles: Vec<DecimatorState> = (0..N).map(|_| slow.state(1)).collect();
+            for (i, f) in frames.iter().enumerate() {
+                let mut row = vec![];
+                for (k, st) in singles.iter_mut().enumerate() {
+                    if let Some(y) = slow.push(st, &f[k..k + 1]) {
+                        row.push(y[0].to_bits());
+                    }
+                }
+                if !row.is_empty() {
+                    assert_eq!(row.len(), N);
+                    want.push((i, row));
+                }
+            }
+            assert!(!want.is_empty());
+            for dec in [&slow, &fast] {
+                for block in [1, 29, 500] {
+                    let mut st = dec.state(N);
+                    let mut got = vec![];
+                    for (b, chunk) in frames.chunks(block).enumerate() {
+                        dec.push_block(&mut st, chunk, |i, y| {
+                            got.push((b * block + i, y.iter().map(|v| v.to_bits()).collect()));
+                        });
+                    }
+                    assert_eq!(got, want, "N = {N}, block {block}, {fs_in} -> {fs_out}");
+                }
+                let mut st = dec.state(N);
+                let mut got = vec![];
+                for (i, f) in frames.iter().enumerate() {
+                    if let Some(y) = dec.push_n(&mut st, f) {
+                        got.push((i, y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()));
+                    }
+                }
+                assert_eq!(got, want, "N = {N}, per frame");
+            }
+        }
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (fs_in, fs_out) in [(4e3, 10.0), (100e3, 10.0), (60.0, 10.0)] {
+            check::<3>(fs_in, fs_out, &mut next);
+            check::<8>(fs_in, fs_out, &mut next);
+        }
+    }
 }
