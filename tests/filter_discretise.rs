@@ -360,7 +360,10 @@ fn process_trait_is_the_bilinear_recursion() {
         let u = (i as f64 * 0.37).sin() + 0.5;
         let want = a * y_prev + b * (u + u_prev);
         let got = sys.process(&mut st, u);
-        assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "{i}: {got} {want}");
+        assert!(
+            (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+            "{i}: {got} {want}"
+        );
         assert_eq!(sys.process(&mut other, 0.0), 0.0);
         (y_prev, u_prev) = (want, u);
     }

@@ -254,9 +254,9 @@ pub fn drive<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
         if n == lock && n < end {
             hold = model.beat_doppler(&st, dop.current());
         }
-        if let Some(o) = stretch::<true, N, M, S>(
-            model, &mut st, &mut dop, sink, &mut n, end, hold, guard, fs,
-        )? {
+        if let Some(o) =
+            stretch::<true, N, M, S>(model, &mut st, &mut dop, sink, &mut n, end, hold, guard, fs)?
+        {
             return Ok(o);
         }
         ctl.report(n);

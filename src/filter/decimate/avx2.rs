@@ -131,7 +131,11 @@ impl Decimator {
     /// `Decimator::push_n` for 8 channels compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    pub(super) fn push8_avx2<'a>(&self, st: &'a mut DecimatorState, frame: &[f64; 8]) -> Option<&'a [f64]> {
+    pub(super) fn push8_avx2<'a>(
+        &self,
+        st: &'a mut DecimatorState,
+        frame: &[f64; 8],
+    ) -> Option<&'a [f64]> {
         self.push_n(st, frame)
     }
 }

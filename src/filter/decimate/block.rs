@@ -193,5 +193,4 @@ impl Decimator {
         }
         Some(&states[n - 1].out)
     }
-
 }

@@ -24,7 +24,6 @@ use plan::{boxcar_ok, boxcar_taps, divisors, plan_fir, FirPlan, ATTEN_DB, PASS};
 use stage::{Stage, StageState};
 use std::collections::HashMap;
 
-
 /// An immutable multi-stage decimator from `fs_in` to `fs_out` (integer ratio), with passband
 /// flat to `0.4 fs_out` within 0.01 dB and at least 100 dB (designed for 110 dB) rejection of
 /// everything that would alias into `[0, 0.5 fs_out]`, i.e. of every input frequency in
@@ -96,7 +95,6 @@ fn has_avx2() -> bool {
         false
     }
 }
-
 
 impl Decimator {
     /// Designs a decimator from `fs_in` to `fs_out` (Hz); `fs_in / fs_out` must be an integer.
@@ -216,7 +214,6 @@ impl Decimator {
         }
         Some(&st.stages[n - 1].out)
     }
-
 
     /// Group delay (s): the output returned at input time `t` estimates the input at
     /// `t - delay_s()`.
