@@ -102,8 +102,8 @@ impl Method {
 /// One-in-one-out processing (quartiq idsp style): the configuration `self` is immutable and
 /// shared, the mutable state is separate, so one configuration drives any number of runs.
 ///
-/// The models step their filters through this trait ([`System`] and the simulation's
-/// two-half blocks implement it).
+/// [`System`] implements it; the models step their filters through it (the econ model's
+/// open-loop arm, and the free half of every two-half block of the closed loops).
 pub trait Process {
     /// The per-run mutable state.
     type State;
