@@ -1,6 +1,6 @@
 //! Discretisation: closed forms, structure, consistency, and the docs/model.md stages.
 
-use armlock::filter::{warping_bound, Method, System};
+use armlock::filter::{warping_bound, Method, Process, System};
 use armlock::lti::Lti;
 use num_complex::Complex64;
 use proptest::prelude::*;
@@ -342,6 +342,30 @@ fn impulse_response_matches_response_hz() {
             let r = sys.response_hz(f);
             assert!((dft - r).norm() < 1e-10 * r.norm().max(1.0), "{m:?} f {f}");
         }
+    }
+}
+
+/// `Process` (what the models call) against the closed-form bilinear recursion of
+/// `w / (s + w)`: `y[n] = a y[n-1] + b (u[n] + u[n-1])`, `a = (c - w)/(c + w)`,
+/// `b = w/(c + w)`, `c = 2 fs`; two states of one configuration stay independent.
+#[test]
+fn process_trait_is_the_bilinear_recursion() {
+    let (f, fs) = (10.0, 1e3);
+    let sys = System::from_lti(&pole(f), fs, Method::Bilinear).unwrap();
+    let (w, c) = (2.0 * PI * f, 2.0 * fs);
+    let (a, b) = ((c - w) / (c + w), w / (c + w));
+    let (mut st, mut other) = (Process::state(&sys), Process::state(&sys));
+    let (mut y_prev, mut u_prev) = (0.0, 0.0);
+    for i in 0..2000 {
+        let u = (i as f64 * 0.37).sin() + 0.5;
+        let want = a * y_prev + b * (u + u_prev);
+        let got = sys.process(&mut st, u);
+        assert!(
+            (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+            "{i}: {got} {want}"
+        );
+        assert_eq!(sys.process(&mut other, 0.0), 0.0);
+        (y_prev, u_prev) = (want, u);
     }
 }
 
