@@ -23,7 +23,9 @@ pub mod lti;
 pub mod noise;
 pub mod plot;
 pub mod report;
+pub mod requirements;
 pub mod response;
+pub mod sensor;
 pub mod sim;
 pub mod spectral;
 

@@ -35,11 +35,13 @@ pub mod analysis;
 pub mod budget;
 pub mod figures;
 pub mod grid;
+pub mod lisa;
 pub mod margins;
 pub mod nyquist;
 pub mod poles;
 pub mod pulling;
 mod roots;
+pub mod scan;
 
 pub use analysis::{analyze_design, analyze_loop, DesignAnalysis, LoopReport};
 pub use budget::{noise_budget, BudgetInputs, NoiseBudget, PowerLaw};

@@ -1,0 +1,200 @@
+//! LISA MDAL loop quantities (LISA.md sections 4-5): the eq. 34 noise budget, the margin
+//! against the TDI capability, the Doppler pulling responses `Y_pm` (eq. 25) and the
+//! lock-acquisition step/ramp/parabola responses (eqs. 30-33) in time.
+//!
+//! **Time responses** are computed by the Fourier-series inversion of the Laplace transform
+//! (Dubner & Abate 1968; Crump 1976) on the exact transfer function (delays included):
+//! `y(t) = (e^{sigma t}/T) [F(sigma)/2 + sum_k Re(F(sigma + i k pi/T) e^{i k pi t/T})]`
+//! for `0 <= t < 2T`. Its error is the alias `sum_n e^{-2 n sigma T} y(t + 2 n T)`: with
+//! `T = 2 t_max` and `sigma T = 18.4` it is `1e-8` of the later response, while the factor
+//! `e^{sigma t} <= e^{9.2}` (1e4) on the truncation error is held down by Lanczos sigma factors
+//! (which smooth the result over about `2T/N`: 26 s for 20 days and `N = 2^18`). The sum is
+//! one real FFT.
+
+use crate::requirements::Curve;
+use crate::sensor::{AnySensor, TwoArmLoop};
+use num_complex::Complex64;
+use realfft::RealFftPlanner;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// The noise sources of eq. 34 (LISA.md section 4, white paper Table 6).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MdalNoise {
+    /// Free-running laser ASD at 1 Hz (Hz/sqrt(Hz)), falling as `1/f`.
+    pub laser_at_1hz: f64,
+    /// Shot noise per phasemeter (cycles/sqrt(Hz)), white.
+    pub shot_cycles: f64,
+    /// Phasemeters per arm signal (the master's and the transponder's: 2).
+    pub phasemeters_per_arm: f64,
+    /// Clock fractional-frequency ASD at 1 Hz (1/sqrt(Hz)), `~ f^-1/2`, per spacecraft.
+    pub clock_y_at_1hz: f64,
+    /// Heterodyne (Doppler) frequency of arm 13 and arm 12 (Hz).
+    pub doppler_hz: [f64; 2],
+    /// Spacecraft motion (cycles/sqrt(Hz)) below the corner.
+    pub motion_cycles: f64,
+    /// Motion's corner (Hz): shape `sqrt(1 + (f/corner)^4)` as extracted (unverified).
+    pub motion_corner_hz: f64,
+}
+
+impl Default for MdalNoise {
+    fn default() -> Self {
+        MdalNoise {
+            laser_at_1hz: 30e3,
+            shot_cycles: 10e-6,
+            phasemeters_per_arm: 2.0,
+            clock_y_at_1hz: 2.4e-12,
+            doppler_hz: [15e6, -14e6],
+            motion_cycles: 2.5e-3,
+            motion_corner_hz: 0.3,
+        }
+    }
+}
+
+/// The locked laser noise of eq. 34 at one frequency, each source through its path
+/// (Hz/sqrt(Hz)); sources add in quadrature, the two arms' sensing noises are independent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BudgetPoint {
+    /// Frequency (Hz).
+    pub f: f64,
+    /// Laser noise through `1/(1 + L)`.
+    pub laser: f64,
+    /// Shot noise through `G/(1 + L) S_M`.
+    pub shot: f64,
+    /// Clock noise through the heterodyne frequency.
+    pub clock: f64,
+    /// Spacecraft motion.
+    pub motion: f64,
+    /// Quadrature sum.
+    pub total: f64,
+}
+
+/// Eq. 34 for `lp` at `f`: `nu_out = nu_L/(1 + L) - G/(1 + L) S_M [N_shot + N_clock + N_motion]`.
+/// Sensing noises are converted to frequency (`2 pi f` times cycles); the clock term of arm
+/// `1j` is `|Delta_1j| sqrt(2) y(f)` Hz/sqrt(Hz) (`y_1`, `y_j` independent).
+pub fn mdal_budget(lp: &TwoArmLoop, n: &MdalNoise, f: f64) -> BudgetPoint {
+    let (g, [a, b], _, l) = lp.parts_hz(f);
+    let cl = 1.0 / (1.0 + l);
+    let gc = (g * cl).norm();
+    let w = 2.0 * PI * f;
+    let shot = w * n.shot_cycles * n.phasemeters_per_arm.sqrt();
+    let motion = w * n.motion_cycles * (1.0 + (f / n.motion_corner_hz).powi(4)).sqrt();
+    let y = n.clock_y_at_1hz / f.sqrt();
+    let clock = [
+        n.doppler_hz[0].abs() * 2f64.sqrt() * y,
+        n.doppler_hz[1].abs() * 2f64.sqrt() * y,
+    ];
+    let (a2, b2) = (a.norm_sqr(), b.norm_sqr());
+    let path = |x13: f64, x12: f64| gc * (a2 * x13 * x13 + b2 * x12 * x12).sqrt();
+    let p = BudgetPoint {
+        f,
+        laser: n.laser_at_1hz / f * cl.norm(),
+        shot: path(shot, shot),
+        clock: path(clock[0], clock[1]),
+        motion: path(motion, motion),
+        total: 0.0,
+    };
+    BudgetPoint {
+        total: (p.laser.powi(2) + p.shot.powi(2) + p.clock.powi(2) + p.motion.powi(2)).sqrt(),
+        ..p
+    }
+}
+
+/// The margin against the TDI capability at `f`: `TDI(f) / nu_out(f)` (> 1 passes).
+pub fn tdi_margin(lp: &TwoArmLoop, n: &MdalNoise, f: f64) -> f64 {
+    Curve::tdi_capability([f, f]).at(f) / mdal_budget(lp, n, f).total
+}
+
+/// The MDAL pulling responses at `s`: `(Y_+, Y_-) = -G H_pm / (1 + L)` (eq. 25), or `None` if
+/// the loop's sensor is not the modified dual.
+pub fn pulling_responses(lp: &TwoArmLoop, s: Complex64) -> Option<(Complex64, Complex64)> {
+    let AnySensor::Mdal(m) = lp.sensor() else {
+        return None;
+    };
+    let (g, _, l) = lp.parts(s);
+    let (hp, hm) = m.h(s);
+    let d = 1.0 + l;
+    Some((-g * hp / d, -g * hm / d))
+}
+
+/// Which Doppler-estimate error at lock acquisition: `nu_0` (step), `gamma_0 t` (ramp) or
+/// `alpha_0 t^2 / 2` (parabola), each of unit size (Hz, Hz/s, Hz/s^2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Input {
+    /// `1/s`.
+    Step,
+    /// `1/s^2`.
+    Ramp,
+    /// `1/s^3`.
+    Parabola,
+}
+
+impl Input {
+    fn order(self) -> i32 {
+        match self {
+            Input::Step => 1,
+            Input::Ramp => 2,
+            Input::Parabola => 3,
+        }
+    }
+}
+
+/// A sampled time response.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeResponse {
+    /// Times (s), from 0.
+    pub t: Vec<f64>,
+    /// Values.
+    pub y: Vec<f64>,
+}
+
+impl TimeResponse {
+    /// The largest `|y|` and when.
+    pub fn peak(&self) -> (f64, f64) {
+        self.t
+            .iter()
+            .zip(&self.y)
+            .fold(
+                (0.0, 0.0),
+                |acc, (&t, &y)| if y.abs() > acc.1.abs() { (t, y) } else { acc },
+            )
+    }
+}
+
+/// `y(t)` for `0 <= t <= t_max` of the Laplace transform `h(s) * input(s)` (see the module
+/// documentation for the method; `n_terms` is rounded up to a power of two).
+pub fn time_response(
+    h: impl Fn(Complex64) -> Complex64,
+    input: Input,
+    t_max: f64,
+    n_terms: usize,
+) -> TimeResponse {
+    let n = n_terms.next_power_of_two().max(16);
+    let big_t = 2.0 * t_max;
+    let sigma = 18.4 / big_t;
+    let m = 2 * n + 2;
+    let f = |s: Complex64| h(s) / s.powi(input.order());
+    let mut planner = RealFftPlanner::<f64>::new();
+    let c2r = planner.plan_fft_inverse(m);
+    let mut spec = c2r.make_input_vec();
+    spec[0] = Complex64::new(f(Complex64::new(sigma, 0.0)).re / 2.0, 0.0);
+    for (k, x) in spec.iter_mut().enumerate().take(n + 1).skip(1) {
+        let s = Complex64::new(sigma, k as f64 * PI / big_t);
+        let xk = PI * k as f64 / (n + 1) as f64;
+        let lanczos = xk.sin() / xk;
+        *x = f(s) * (lanczos / 2.0);
+    }
+    // Bin m/2 = n + 1 must be real for the inverse real FFT; it is left at 0 (truncated).
+    spec[n + 1] = Complex64::new(0.0, 0.0);
+    let mut out = c2r.make_output_vec();
+    c2r.process(&mut spec, &mut out).expect("FFT sizes match");
+    let dt = 2.0 * big_t / m as f64;
+    let keep = ((t_max / dt).floor() as usize + 1).min(m);
+    let t: Vec<f64> = (0..keep).map(|j| j as f64 * dt).collect();
+    let y = t
+        .iter()
+        .zip(&out)
+        .map(|(&t, &x)| (sigma * t).exp() / big_t * x)
+        .collect();
+    TimeResponse { t, y }
+}
