@@ -28,6 +28,9 @@
 //! it (as in [`super::nyquist`]). Between two samples the angle of `1 + L` may change by at
 //! most `max_angle_step` rad, else the step is bisected, so no crossing of the negative axis
 //! goes unseen; the unwrapped angle is kept as a check (`winding_raw`).
+//!
+//! **Amplification.** `max |1/(1+L)|` is refined by Brent over the two intervals around each
+//! of the 16 largest sampled local maxima (per-decade values are sampled, not refined).
 
 use super::roots::{brent_min, brent_root};
 use super::{Arm, Loop};
@@ -405,7 +408,12 @@ pub fn scan_with(
     let mut prev: Option<(f64, f64)> = None; // (f, |L|) of the sample before f0
     let (mut cw, mut ccw) = (0u64, 0u64);
     let mut wind = 0.0f64;
-    let mut best_amp = (1.0 / (1.0 + l0).norm(), s.f_min, s.f_min, s.f_min);
+    // Noise amplification: the 16 largest sampled local maxima, refined at the end.
+    const AMP_CANDIDATES: usize = 16;
+    let mut amp_cands: Vec<(f64, f64, f64)> = Vec::with_capacity(AMP_CANDIDATES + 1);
+    let mut amp_prev = (s.f_min, 0.0f64);
+    let mut amp0 = 1.0 / (1.0 + l0).norm();
+    let mut best_sample = (amp0, s.f_min);
     let mut last_report = 0u64;
     let total = 1_000_000u64;
 
@@ -467,16 +475,24 @@ pub fn scan_with(
         );
 
         let amp = 1.0 / (1.0 + l1).norm();
+        if amp > best_sample.0 {
+            best_sample = (amp, f1);
+        }
         let band = acc.band(f1);
         if amp > band.max_amplification {
             band.max_amplification = amp;
             band.max_amplification_f = f1;
         }
-        if amp > best_amp.0 {
-            best_amp = (amp, f1, f0, f1);
-        } else if best_amp.3 == f0 {
-            best_amp.3 = f1;
+        if amp0 > amp_prev.1
+            && amp0 >= amp
+            && (amp_cands.len() < AMP_CANDIDATES || amp0 > amp_cands[AMP_CANDIDATES - 1].0)
+        {
+            let at = amp_cands.partition_point(|c| c.0 >= amp0);
+            amp_cands.insert(at, (amp0, amp_prev.0, f1));
+            amp_cands.truncate(AMP_CANDIDATES);
         }
+        amp_prev = (f0, amp0);
+        amp0 = amp;
 
         prev = Some((f0, m0));
         (f0, l0, b0) = (f1, l1, b1);
@@ -488,15 +504,10 @@ pub fn scan_with(
     }
     progress(total, total);
 
-    // Refine the largest amplification over its two intervals.
-    let (mut amp, mut amp_f) = (best_amp.0, best_amp.1);
-    if best_amp.3 > best_amp.2 {
-        let (fx, v) = brent_min(
-            |f| (1.0 + ev(f).0).norm(),
-            best_amp.2,
-            best_amp.3,
-            1e-13 * best_amp.3,
-        );
+    // Refine the largest sampled maxima of the amplification over their two intervals.
+    let (mut amp, mut amp_f) = best_sample;
+    for &(_, a, b) in &amp_cands {
+        let (fx, v) = brent_min(|f| (1.0 + ev(f).0).norm(), a, b, 1e-13 * b);
         if 1.0 / v > amp {
             (amp, amp_f) = (1.0 / v, fx);
         }
