@@ -516,3 +516,16 @@ fn mdal_lock_acquisition_over_20_days() {
         }
     }
 }
+
+#[test]
+fn lisa_mdal_short_mismatch_scan() {
+    // 2 dtau = 0.026 s (the paper's Fig. 1 case): the same controller, printed for the record;
+    // the winding is checked as above.
+    let r = scan(&mdal_loop(0.026), &ScanSettings::default(), &|_, _| {}).unwrap();
+    eprintln!(
+        "2dtau 0.026 s: {} crossings, lower {:.3e} Hz, upper {:.1} Hz, encirclements {}, worst PM {:.1} deg at {:.2} Hz, max amplification {:.2} at {:.1} Hz",
+        r.crossings, r.lower_ugf.unwrap().f, r.upper_ugf.unwrap().f, r.encirclements,
+        r.worst[0].phase_margin_deg, r.worst[0].f, r.max_amplification, r.max_amplification_f
+    );
+    assert!((r.winding_raw + r.encirclements as f64 / 2.0).abs() < 1.0 / 6.0);
+}
