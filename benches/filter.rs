@@ -3,7 +3,7 @@
 //! `items` throughput line shows it directly).
 
 use armlock::design::Design;
-use armlock::filter::{Decimator, Method, System};
+use armlock::filter::{Decimator, DigitalFilter, Method};
 use armlock::lti::Lti;
 use armlock::noise::{gaussian, stream_rng, PowerLawNoise};
 use divan::counter::ItemsCount;
@@ -24,7 +24,7 @@ fn master() -> Lti {
 }
 
 /// `BLOCK` steps of `sys` driven by a sine.
-fn step_bench(b: Bencher, sys: System) {
+fn step_bench(b: Bencher, sys: DigitalFilter) {
     let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
     let mut st = sys.state();
     b.counter(ItemsCount::new(BLOCK)).bench_local(|| {
@@ -45,7 +45,7 @@ fn main() {
 fn master_controller_step(b: Bencher) {
     step_bench(
         b,
-        System::from_lti(&master(), 100e3, Method::Bilinear).unwrap(),
+        DigitalFilter::from_lti(&master(), 100e3, Method::Bilinear).unwrap(),
     );
 }
 
@@ -56,13 +56,16 @@ fn econ_controller_step(b: Bencher) {
     let lti = Design::preset("grace-fo")
         .and_then(|d| d.economized_controller_lti())
         .expect("economized controller");
-    step_bench(b, System::from_lti(&lti, 4e3, Method::Bilinear).unwrap());
+    step_bench(
+        b,
+        DigitalFilter::from_lti(&lti, 4e3, Method::Bilinear).unwrap(),
+    );
 }
 
 /// `free_output` then `step` (what a model solving an algebraic loop does).
 #[divan::bench]
 fn master_controller_free_output_and_step(b: Bencher) {
-    let sys = System::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
+    let sys = DigitalFilter::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
     let input: Vec<f64> = (0..BLOCK).map(|i| (i as f64 * 0.01).sin()).collect();
     let mut st = sys.state();
     let d = sys.feedthrough();
@@ -180,20 +183,26 @@ fn master_series_part_step(b: Bencher) {
         g5.clone(),
         g5,
     ]);
-    step_bench(b, System::from_lti(&lti, 100e3, Method::Bilinear).unwrap());
+    step_bench(
+        b,
+        DigitalFilter::from_lti(&lti, 100e3, Method::Bilinear).unwrap(),
+    );
 }
 
 /// Diagnostics: the master controller's parallel bank alone (stages 2 + 3, 10 branches).
 #[divan::bench]
 fn master_bank_step(b: Bencher) {
     let lti = Lti::Sum(vec![stage("G2"), stage("G3")]);
-    step_bench(b, System::from_lti(&lti, 100e3, Method::Bilinear).unwrap());
+    step_bench(
+        b,
+        DigitalFilter::from_lti(&lti, 100e3, Method::Bilinear).unwrap(),
+    );
 }
 
 /// Diagnostics: `free_output` alone (a dot product with the 16 states).
 #[divan::bench]
 fn master_controller_free_output(b: Bencher) {
-    let sys = System::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
+    let sys = DigitalFilter::from_lti(&master(), 100e3, Method::Bilinear).unwrap();
     let mut st = sys.state();
     for i in 0..1000 {
         sys.step(&mut st, (i as f64).sin());

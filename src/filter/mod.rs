@@ -1,11 +1,11 @@
 //! Discretisation of continuous [`Lti`] trees, digital sections, and the streaming
 //! anti-alias [`Decimator`].
 //!
-//! Configuration is separate from state (quartiq idsp style): a [`System`] or [`Decimator`] is
-//! immutable and can drive any number of [`SystemState`]s / [`DecimatorState`]s.
+//! Configuration is separate from state (quartiq idsp style): a [`DigitalFilter`] or [`Decimator`] is
+//! immutable and can drive any number of [`DigitalFilterState`]s / [`DecimatorState`]s.
 //!
 //! # Discretisation
-//! [`System::from_lti`] maps an [`Lti`] tree to digital sections at a sample rate:
+//! [`DigitalFilter::from_lti`] maps an [`Lti`] tree to digital sections at a sample rate:
 //! - a `Product` gathers all its zpk leaves (recursively through nested products) into one zpk,
 //!   so that improper factors such as the differentiator `s^2` pair with poles of other
 //!   stages. `Sum`s inside the product stay separate parallel banks in series with it. If the
@@ -39,15 +39,15 @@
 
 mod bilinear;
 mod decimate;
+mod digital;
 mod fir;
 mod section;
 mod spline;
-mod system;
 
 pub use decimate::{Decimator, DecimatorState};
+pub use digital::{DigitalFilter, DigitalFilterState};
 pub use fir::{bessel_i0, bessel_i0e, kaiser_beta, kaiser_lowpass, kaiser_order, Fir, KaiserTaper};
 pub use spline::CubicSpline;
-pub use system::{System, SystemState};
 
 use crate::lti::Lti;
 use num_complex::Complex64;
@@ -104,7 +104,7 @@ impl Method {
 /// One-in-one-out processing (quartiq idsp style): the configuration `self` is immutable and
 /// shared, the mutable state is separate, so one configuration drives any number of runs.
 ///
-/// [`System`] implements it; the models step their filters through it (the econ model's
+/// [`DigitalFilter`] implements it; the models step their filters through it (the econ model's
 /// open-loop arm, and the free half of every two-half block of the closed loops).
 pub trait Process {
     /// The per-run mutable state.

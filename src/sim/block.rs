@@ -1,17 +1,17 @@
 //! A discrete system stepped in two halves, for solving a loop through direct feed-through.
 //!
-//! Every [`System`] is linear: one step maps state and input as `x' = A x + B u`,
+//! Every [`DigitalFilter`] is linear: one step maps state and input as `x' = A x + B u`,
 //! `y = C x + d u`. Stepping with `u = 0` gives the free response `f = C x` and the state
 //! `A x`; once the loop equation has given `u`, adding `B u` completes the step. This costs
 //! one traversal of the filter instead of two (`free_output` then `step`); `B` is the state
 //! after one step from zero with `u = 1`. The result equals `step(u)` up to rounding (and is
 //! itself deterministic, so runs stay bit-for-bit reproducible).
 
-use crate::filter::{Process, System, SystemState};
+use crate::filter::{DigitalFilter, DigitalFilterState, Process};
 
 #[derive(Debug, Clone)]
 pub(crate) struct Block {
-    pub(crate) sys: System,
+    pub(crate) sys: DigitalFilter,
     /// State increment per unit input (`B`).
     b: Vec<f64>,
     /// Direct feed-through `d`.
@@ -19,7 +19,7 @@ pub(crate) struct Block {
 }
 
 impl Block {
-    pub(crate) fn new(sys: System) -> Self {
+    pub(crate) fn new(sys: DigitalFilter) -> Self {
         let mut st = sys.state();
         sys.step(&mut st, 1.0);
         Block {
@@ -29,19 +29,19 @@ impl Block {
         }
     }
 
-    pub(crate) fn state(&self) -> SystemState {
+    pub(crate) fn state(&self) -> DigitalFilterState {
         self.sys.state()
     }
 
     /// First half: advances with zero input and returns the free response `f`.
     #[inline(always)]
-    pub(crate) fn free_step(&self, st: &mut SystemState) -> f64 {
+    pub(crate) fn free_step(&self, st: &mut DigitalFilterState) -> f64 {
         self.sys.process(st, 0.0)
     }
 
     /// Second half: adds the input `u` of the same sample (output was `d u + f`).
     #[inline(always)]
-    pub(crate) fn apply(&self, st: &mut SystemState, u: f64) {
+    pub(crate) fn apply(&self, st: &mut DigitalFilterState, u: f64) {
         for (x, b) in st.as_mut_slice().iter_mut().zip(&self.b) {
             *x += b * u;
         }
@@ -77,7 +77,7 @@ mod tests {
                 },
             ]),
         ]);
-        let sys = System::from_lti(&lti, 1e3, Method::BilinearPrewarp).unwrap();
+        let sys = DigitalFilter::from_lti(&lti, 1e3, Method::BilinearPrewarp).unwrap();
         let blk = Block::new(sys.clone());
         let (mut a, mut b) = (sys.state(), sys.state());
         for n in 0..500 {

@@ -13,7 +13,7 @@ use super::block::Block;
 use super::config::{stream, SimConfig};
 use super::sink::{ch, grace_channels, ChannelSet, Frame, NCHAN};
 use super::SimModel;
-use crate::filter::{Method, Process, System, SystemState};
+use crate::filter::{DigitalFilter, DigitalFilterState, Method, Process};
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::Result;
 
@@ -35,8 +35,8 @@ pub struct Econ {
 
 /// The mutable state of one economized run.
 pub struct EconState {
-    gm: SystemState,
-    arm: SystemState,
+    gm: DigitalFilterState,
+    arm: DigitalFilterState,
     master_laser: NoiseState,
     master_shot: NoiseState,
 }
@@ -46,8 +46,8 @@ impl Econ {
     pub fn new(cfg: &SimConfig) -> Result<Self> {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
-        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
-        let arm = System::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
+        let gm = DigitalFilter::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        let arm = DigitalFilter::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
         let (gm, arm) = (Block::new(gm), Block::new(arm));
         let (dg, dt) = (gm.d, arm.d);
         let inv = 1.0 / (1.0 + dg * dt);

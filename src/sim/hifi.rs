@@ -22,7 +22,7 @@ use super::block::Block;
 use super::config::{stream, SimConfig};
 use super::sink::{ch, grace_channels, ChannelSet, Frame, NCHAN};
 use super::SimModel;
-use crate::filter::{Method, System, SystemState};
+use crate::filter::{DigitalFilter, DigitalFilterState, Method};
 use crate::link::delay::DelayLine;
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::Result;
@@ -48,10 +48,10 @@ pub struct Hifi {
 
 /// The mutable state of one high-fidelity run.
 pub struct HifiState {
-    gm: SystemState,
-    gr: SystemState,
-    am: SystemState,
-    ar: SystemState,
+    gm: DigitalFilterState,
+    gr: DigitalFilterState,
+    am: DigitalFilterState,
+    ar: DigitalFilterState,
     /// Master light on its way to the repeater, and back.
     to_repeater: DelayLine,
     to_master: DelayLine,
@@ -68,10 +68,10 @@ impl Hifi {
     pub fn new(cfg: &SimConfig) -> Result<Self> {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
-        let gm = System::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        let gm = DigitalFilter::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
         // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (docs/model.md 4).
-        let gr = System::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
-        let act = System::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
+        let gr = DigitalFilter::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
+        let act = DigitalFilter::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
         let (gm, gr, act) = (Block::new(gm), Block::new(gr), Block::new(act));
         let (da, dgm, dgr) = (act.d, gm.d, gr.d);
         Ok(Hifi {

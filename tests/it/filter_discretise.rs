@@ -1,6 +1,6 @@
 //! Discretisation: closed forms, structure, consistency, and the docs/model.md stages.
 
-use armlock::filter::{warping_bound, Method, Process, System};
+use armlock::filter::{warping_bound, DigitalFilter, Method, Process};
 use armlock::lti::Lti;
 use num_complex::Complex64;
 use proptest::prelude::*;
@@ -76,7 +76,7 @@ fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-fn impulse(sys: &System, n: usize) -> Vec<f64> {
+fn impulse(sys: &DigitalFilter, n: usize) -> Vec<f64> {
     let mut st = sys.state();
     (0..n)
         .map(|i| sys.step(&mut st, if i == 0 { 1.0 } else { 0.0 }))
@@ -96,7 +96,7 @@ fn dtft(h: &[f64], f: f64, fs: f64) -> Complex64 {
 fn single_pole_matches_closed_forms() {
     let (fs, fa) = (1e3, 50.0);
     let w = 2.0 * PI * fa;
-    let sys = System::from_lti(&pole(fa), fs, Method::Bilinear).unwrap();
+    let sys = DigitalFilter::from_lti(&pole(fa), fs, Method::Bilinear).unwrap();
     // Tustin: H = g (1 + z^-1)/(1 - p z^-1), g = w/(c + w), p = (c - w)/(c + w), c = 2 fs.
     let c = 2.0 * fs;
     let (g, p) = (w / (c + w), (c - w) / (c + w));
@@ -118,13 +118,13 @@ fn single_pole_matches_closed_forms() {
     assert!((hd.arg() + PI / 4.0).abs() < 1e-13);
     assert!(fd < fa - 0.4); // it did warp (by 0.41 Hz here)
                             // Prewarped: the corner lands exactly, phase -45 deg.
-    let pw = System::from_lti(&pole(fa), fs, Method::BilinearPrewarp).unwrap();
+    let pw = DigitalFilter::from_lti(&pole(fa), fs, Method::BilinearPrewarp).unwrap();
     let h = pw.response_hz(fa);
     assert!((h.norm() - 0.5f64.sqrt()).abs() < 1e-13);
     assert!((h.arg() + PI / 4.0).abs() < 1e-13);
     assert!((pw.response_hz(0.0).re - 1.0).abs() < 1e-15);
     // One prewarp frequency for everything: exact at that frequency.
-    let at = System::from_lti(&pole(fa), fs, Method::PrewarpAt(200.0)).unwrap();
+    let at = DigitalFilter::from_lti(&pole(fa), fs, Method::PrewarpAt(200.0)).unwrap();
     let (hd, hc) = (at.response_hz(200.0), pole(fa).eval_hz(200.0));
     assert!((hd - hc).norm() < 1e-13 * hc.norm());
 }
@@ -138,7 +138,7 @@ fn integrator_matches_closed_forms() {
         poles: vec![Complex64::new(0.0, 0.0)],
     };
     for m in [Method::Bilinear, Method::BilinearPrewarp] {
-        let sys = System::from_lti(&integ, fs, m).unwrap();
+        let sys = DigitalFilter::from_lti(&integ, fs, m).unwrap();
         // Tustin integrator: h[0] = k T/2, h[n] = k T.
         let h = impulse(&sys, 50);
         let t = 1.0 / fs;
@@ -164,8 +164,8 @@ fn pole_above_nyquist_uses_plain_bilinear_and_keeps_dc() {
     // The 100 kHz actuator at 100 kHz sampling.
     let fs = 100e3;
     let act = pole(100e3);
-    let a = System::from_lti(&act, fs, Method::BilinearPrewarp).unwrap();
-    let b = System::from_lti(&act, fs, Method::Bilinear).unwrap();
+    let a = DigitalFilter::from_lti(&act, fs, Method::BilinearPrewarp).unwrap();
+    let b = DigitalFilter::from_lti(&act, fs, Method::Bilinear).unwrap();
     for f in [0.0, 1.0, 1e3, 26e3, 49e3] {
         assert_eq!(a.response_hz(f), b.response_hz(f));
     }
@@ -194,7 +194,7 @@ fn dc_gain_of_each_leaf_is_exact() {
                 zpk_hz(1.0, &[], &[3e-3, 3e-3]),
                 zpk_hz(2.33e3, &[], &[1.89e4]),
             ] {
-                let sys = System::from_lti(&leaf, fs, m).unwrap();
+                let sys = DigitalFilter::from_lti(&leaf, fs, m).unwrap();
                 let (d, c) = (sys.response_hz(0.0), leaf.eval_hz(0.0));
                 assert!(
                     (d - c).norm() < 1e-12 * c.norm(),
@@ -207,7 +207,7 @@ fn dc_gain_of_each_leaf_is_exact() {
 
 /// Max over `freqs` of (actual relative error) / (bound); also asserts the error is within it.
 fn check_within_bound(lti: &Lti, fs: f64, m: Method, freqs: &[f64]) -> (f64, f64) {
-    let sys = System::from_lti(lti, fs, m).unwrap();
+    let sys = DigitalFilter::from_lti(lti, fs, m).unwrap();
     let (mut worst, mut max_err) = (0.0f64, 0.0f64);
     for &f in freqs {
         let (hd, hc) = (sys.response_hz(f), lti.eval_hz(f));
@@ -282,8 +282,8 @@ fn repeater_loop_crossing() {
         poles: vec![Complex64::new(0.0, 0.0)],
     };
     let a = pole(100e3);
-    let gs = System::from_lti(&g, fs, Method::Bilinear).unwrap();
-    let asys = System::from_lti(&a, fs, Method::Bilinear).unwrap();
+    let gs = DigitalFilter::from_lti(&g, fs, Method::Bilinear).unwrap();
+    let asys = DigitalFilter::from_lti(&a, fs, Method::Bilinear).unwrap();
     let wa = 2.0 * PI * 100e3;
     let l = |f: f64| gs.response_hz(f) * asys.response_hz(f);
     // Independent closed form: s_d = i 2 fs tan(pi f/fs); L = (wr/s_d) wa/(s_d + wa).
@@ -334,7 +334,7 @@ fn impulse_response_matches_response_hz() {
     ]);
     let fs = 1e3;
     for m in [Method::Bilinear, Method::BilinearPrewarp] {
-        let sys = System::from_lti(&lti, fs, m).unwrap();
+        let sys = DigitalFilter::from_lti(&lti, fs, m).unwrap();
         let h = impulse(&sys, 8192);
         assert!(h[8000..].iter().all(|v| v.abs() < 1e-12));
         for f in [0.0, 3.0, 31.0, 200.0, 499.0] {
@@ -351,7 +351,7 @@ fn impulse_response_matches_response_hz() {
 #[test]
 fn process_trait_is_the_bilinear_recursion() {
     let (f, fs) = (10.0, 1e3);
-    let sys = System::from_lti(&pole(f), fs, Method::Bilinear).unwrap();
+    let sys = DigitalFilter::from_lti(&pole(f), fs, Method::Bilinear).unwrap();
     let (w, c) = (2.0 * PI * f, 2.0 * fs);
     let (a, b) = ((c - w) / (c + w), w / (c + w));
     let (mut st, mut other) = (Process::state(&sys), Process::state(&sys));
@@ -372,23 +372,23 @@ fn process_trait_is_the_bilinear_recursion() {
 #[test]
 fn bad_input_gives_clear_errors() {
     let improper = zpk_hz(1.0, &[0.0, 1.0], &[3.0]);
-    let e = System::from_lti(&improper, 1e3, Method::Bilinear).unwrap_err();
+    let e = DigitalFilter::from_lti(&improper, 1e3, Method::Bilinear).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("1 more zeros than poles"), "{e}");
-    let e = System::from_lti(&pole(1.0), 0.0, Method::Bilinear).unwrap_err();
+    let e = DigitalFilter::from_lti(&pole(1.0), 0.0, Method::Bilinear).unwrap_err();
     assert!(e.to_string().contains("sample rate"), "{e}");
-    let e = System::from_lti(&pole(1.0), 1e3, Method::PrewarpAt(600.0)).unwrap_err();
+    let e = DigitalFilter::from_lti(&pole(1.0), 1e3, Method::PrewarpAt(600.0)).unwrap_err();
     assert!(e.to_string().contains("prewarp"), "{e}");
     let unpaired = Lti::Zpk {
         k: 1.0,
         zeros: vec![],
         poles: vec![Complex64::new(-1.0, 2.0)],
     };
-    let e = System::from_lti(&unpaired, 1e3, Method::Bilinear).unwrap_err();
+    let e = DigitalFilter::from_lti(&unpaired, 1e3, Method::Bilinear).unwrap_err();
     assert!(e.to_string().contains("conjugate"), "{e}");
     // the series part of G_m with the differentiators but without stage 4: improper
     let g5 = zpk_hz(1.0, &[0.0], &[]);
-    let e = System::from_lti(
+    let e = DigitalFilter::from_lti(
         &Lti::Product(vec![g5.clone(), g5.clone()]),
         1e3,
         Method::Bilinear,
@@ -396,7 +396,7 @@ fn bad_input_gives_clear_errors() {
     .unwrap_err();
     assert!(e.to_string().contains("proper"), "{e}");
     // a parallel bank with a biproper branch cannot supply the pole a differentiator needs
-    let e = System::from_lti(
+    let e = DigitalFilter::from_lti(
         &Lti::Product(vec![g5.clone(), Lti::Sum(vec![pole(3.0), Lti::gain(1.0)])]),
         1e3,
         Method::Bilinear,
@@ -404,7 +404,7 @@ fn bad_input_gives_clear_errors() {
     .unwrap_err();
     assert!(e.to_string().contains("proper"), "{e}");
     // an improper branch of a sum
-    let e = System::from_lti(
+    let e = DigitalFilter::from_lti(
         &Lti::Product(vec![
             zpk_hz(1.0, &[], &[1.0, 2.0]),
             Lti::Sum(vec![pole(3.0), g5]),
@@ -416,7 +416,7 @@ fn bad_input_gives_clear_errors() {
     assert!(e.to_string().contains("branch 1"), "{e}");
 }
 
-fn structures() -> Vec<(&'static str, System)> {
+fn structures() -> Vec<(&'static str, DigitalFilter)> {
     let cplx = Lti::Zpk {
         k: 1e4,
         zeros: vec![],
@@ -428,15 +428,15 @@ fn structures() -> Vec<(&'static str, System)> {
     vec![
         (
             "master",
-            System::from_lti(&master(0.7, true), 100e3, Method::BilinearPrewarp).unwrap(),
+            DigitalFilter::from_lti(&master(0.7, true), 100e3, Method::BilinearPrewarp).unwrap(),
         ),
         (
             "econ",
-            System::from_lti(&master(0.7, false), 4e3, Method::BilinearPrewarp).unwrap(),
+            DigitalFilter::from_lti(&master(0.7, false), 4e3, Method::BilinearPrewarp).unwrap(),
         ),
         (
             "parallel",
-            System::from_lti(
+            DigitalFilter::from_lti(
                 &Lti::Sum(vec![
                     Lti::Product(vec![pole(5.0), cplx.clone()]),
                     pole(30.0),
@@ -449,7 +449,7 @@ fn structures() -> Vec<(&'static str, System)> {
         ),
         (
             "differentiator into bank",
-            System::from_lti(
+            DigitalFilter::from_lti(
                 &Lti::Product(vec![
                     zpk_hz(1.0, &[0.0], &[]),
                     Lti::Sum(vec![pole(30.0), pole(70.0)]),
@@ -461,7 +461,7 @@ fn structures() -> Vec<(&'static str, System)> {
         ),
         (
             "cascade",
-            System::from_lti(
+            DigitalFilter::from_lti(
                 &Lti::Product(vec![cplx, t_econ(), Lti::Sum(vec![pole(3.0), pole(9.0)])]),
                 4e3,
                 Method::Bilinear,
@@ -500,7 +500,7 @@ proptest! {
 
 #[test]
 fn master_controller_structure() {
-    let sys = System::from_lti(&master(0.7, true), 100e3, Method::BilinearPrewarp).unwrap();
+    let sys = DigitalFilter::from_lti(&master(0.7, true), 100e3, Method::BilinearPrewarp).unwrap();
     // 6 first-order sections in series with a bank of 10 first-order branches
     assert_eq!(sys.order(), 16);
     assert_eq!(sys.sections(), 16);
@@ -529,7 +529,7 @@ fn plain_bilinear_matches_scipy() {
         ("econ_controller_bilinear_4k.csv", master(0.7, false), 4e3),
         ("t_econ_bilinear_4k.csv", t_econ(), 4e3),
     ] {
-        let sys = System::from_lti(&lti, fs, Method::Bilinear).unwrap();
+        let sys = DigitalFilter::from_lti(&lti, fs, Method::Bilinear).unwrap();
         let rows = fixture(name);
         assert_eq!(rows.len(), 200);
         for (f, h) in rows {
@@ -548,7 +548,7 @@ fn time_domain_dc_gain_through_poles_near_z_one_is_exact() {
     let g1 = zpk_hz(1.0, &[0.1, 100.0], &[0.7, 3.0]);
     let want = 0.1 * 100.0 / (0.7 * 3.0);
     for m in [Method::Bilinear, Method::BilinearPrewarp] {
-        let sys = System::from_lti(&g1, 100e3, m).unwrap();
+        let sys = DigitalFilter::from_lti(&g1, 100e3, m).unwrap();
         let mut st = sys.state();
         let mut y = 0.0;
         // 8 s = 35 time constants of the 0.7 Hz pole
@@ -569,7 +569,7 @@ fn a_differentiator_may_take_its_pole_from_a_parallel_bank() {
     let freqs = logspace(-2.0, 2.6, 100);
     check_within_bound(&lti, fs, Method::Bilinear, &freqs);
     check_within_bound(&lti, fs, Method::BilinearPrewarp, &freqs);
-    let sys = System::from_lti(&lti, fs, Method::Bilinear).unwrap();
+    let sys = DigitalFilter::from_lti(&lti, fs, Method::Bilinear).unwrap();
     // impulse response decays (no pole left at z = -1) and matches response_hz
     let h = impulse(&sys, 4000);
     assert!(h[3000..].iter().all(|v| v.abs() < 1e-12));

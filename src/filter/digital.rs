@@ -406,16 +406,16 @@ fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str, strip: usize) -> 
 }
 
 /// An immutable discrete system built from an [`Lti`] tree at a sample rate (see the module
-/// documentation for the structure). Drive it with any number of [`SystemState`]s.
+/// documentation for the structure). Drive it with any number of [`DigitalFilterState`]s.
 ///
 /// ```
-/// use armlock::filter::{Method, System};
+/// use armlock::filter::{Method, DigitalFilter};
 /// use armlock::lti::Lti;
 /// use num_complex::Complex64;
 /// // a 10 Hz single pole with unity DC gain, at 1 kHz
 /// let w = 2.0 * std::f64::consts::PI * 10.0;
 /// let lp = Lti::Zpk { k: w, zeros: vec![], poles: vec![Complex64::new(-w, 0.0)] };
-/// let sys = System::from_lti(&lp, 1e3, Method::BilinearPrewarp).unwrap();
+/// let sys = DigitalFilter::from_lti(&lp, 1e3, Method::BilinearPrewarp).unwrap();
 /// let mut st = sys.state();
 /// let mut y = 0.0;
 /// for _ in 0..10_000 {
@@ -425,7 +425,7 @@ fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str, strip: usize) -> 
 /// assert!((sys.response_hz(10.0).norm() - 0.5f64.sqrt()).abs() < 1e-12); // corner exact
 /// ```
 #[derive(Debug, Clone)]
-pub struct System {
+pub struct DigitalFilter {
     root: Node,
     fs: f64,
     d: f64,
@@ -478,26 +478,26 @@ impl FirstOrderChain {
     }
 }
 
-impl super::Process for System {
-    type State = SystemState;
+impl super::Process for DigitalFilter {
+    type State = DigitalFilterState;
 
-    fn state(&self) -> SystemState {
-        System::state(self)
+    fn state(&self) -> DigitalFilterState {
+        DigitalFilter::state(self)
     }
 
     #[inline(always)]
-    fn process(&self, st: &mut SystemState, x: f64) -> f64 {
+    fn process(&self, st: &mut DigitalFilterState, x: f64) -> f64 {
         self.step(st, x)
     }
 }
 
-/// The mutable state of a [`System`] (all zeros when created).
+/// The mutable state of a [`DigitalFilter`] (all zeros when created).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SystemState {
+pub struct DigitalFilterState {
     x: Vec<f64>,
 }
 
-impl SystemState {
+impl DigitalFilterState {
     /// The raw state variables (for inspection and tests).
     pub fn as_slice(&self) -> &[f64] {
         &self.x
@@ -514,13 +514,13 @@ impl SystemState {
     }
 }
 
-impl System {
+impl DigitalFilter {
     /// Discretises `lti` at `fs` (Hz) with `method`.
     ///
     /// Errors (as [`Error::Input`], origin `"filter"`) for a non-positive or non-finite rate, a
     /// prewarp frequency outside `(0, fs/2)`, non-finite roots or gains, complex roots without
     /// a conjugate partner, or a product whose series part is improper.
-    pub fn from_lti(lti: &Lti, fs: f64, method: Method) -> Result<System> {
+    pub fn from_lti(lti: &Lti, fs: f64, method: Method) -> Result<DigitalFilter> {
         let origin = "filter";
         if !(fs.is_finite() && fs > 0.0) {
             return Err(Error::input(
@@ -561,7 +561,7 @@ impl System {
                 ci
             })
             .collect();
-        Ok(System {
+        Ok(DigitalFilter {
             first_order: FirstOrderChain::of(&root),
             d: root.feedthrough(),
             len,
@@ -572,8 +572,8 @@ impl System {
     }
 
     /// A fresh state (all zeros).
-    pub fn state(&self) -> SystemState {
-        SystemState {
+    pub fn state(&self) -> DigitalFilterState {
+        DigitalFilterState {
             x: vec![0.0; self.len],
         }
     }
@@ -586,13 +586,13 @@ impl System {
 
     /// The output `y[n]` if `u[n] = 0`, without changing the state.
     #[inline]
-    pub fn free_output(&self, st: &SystemState) -> f64 {
+    pub fn free_output(&self, st: &DigitalFilterState) -> f64 {
         dot(&self.c, &st.x)
     }
 
     /// One sample: returns `y[n] = d u[n] + free_output` and advances the state.
     #[inline(always)]
-    pub fn step(&self, st: &mut SystemState, u: f64) -> f64 {
+    pub fn step(&self, st: &mut DigitalFilterState, u: f64) -> f64 {
         if let Some(c) = &self.first_order {
             return c.step(&mut st.x, u);
         }
