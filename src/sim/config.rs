@@ -9,24 +9,7 @@ use num_complex::Complex64;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Which time-domain model (docs/model.md section 4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Model {
-    /// Master and repeater spacecraft, two-way link with whole-sample delays, 100 kHz.
-    Hifi,
-    /// One round-trip arm model `T_econ`, no repeater, no actuator, 4 kHz.
-    Econ,
-}
-
-impl Model {
-    /// `"hifi"` or `"econ"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Model::Hifi => "hifi",
-            Model::Econ => "econ",
-        }
-    }
-}
+pub use super::Model;
 
 /// Which noise sources are on. Each has its own random stream (see [`stream`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
