@@ -1,0 +1,145 @@
+//! `analyze`: the exact-delay frequency-domain analysis of a design, as `armlock analyze`.
+
+use crate::design::design_arg;
+use crate::errors::{input, to_pyobj, IntoPy};
+use armlock::response::analysis::{add_doppler, analyze_design, delayed_loop, econ_loop};
+use armlock::response::{frequency_grid, DesignAnalysis, Loop, MarginSettings, NoiseBudget};
+use num_complex::Complex64;
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The analysis settings, validated with the CLI's rules and messages (`--f-min` ...).
+// TODO(round 1): the library's AnalyzeRequest validates these; call it instead.
+fn settings(f_min: f64, f_max: f64, per_decade: usize) -> PyResult<MarginSettings> {
+    let ok = |x: f64| x.is_finite() && x > 0.0;
+    if !ok(f_min) || !ok(f_max) || f_min >= f_max {
+        return Err(input(
+            "f_min/f_max",
+            format!("need finite 0 < f_min < f_max, got f_min = {f_min}, f_max = {f_max}"),
+        ));
+    }
+    if !(1..=10_000).contains(&per_decade) {
+        return Err(input(
+            "per_decade",
+            format!("need 1..=10000 points per decade, got {per_decade}"),
+        ));
+    }
+    let mut s = MarginSettings::default();
+    s.grid.f_min = f_min;
+    s.grid.f_max = f_max;
+    s.grid.points_per_decade = per_decade;
+    Ok(s)
+}
+
+/// The loop's responses on `f`: controller `G`, arm `T`, open loop `L = G T`,
+/// `sensitivity = 1/(1+L)` and `G/(1+L)`.
+struct Responses {
+    g: Vec<Complex64>,
+    t: Vec<Complex64>,
+    l: Vec<Complex64>,
+    s: Vec<Complex64>,
+    gs: Vec<Complex64>,
+}
+
+fn responses(lp: &Loop, f: &[f64]) -> Responses {
+    let pts = lp.bode(f);
+    Responses {
+        g: pts.iter().map(|p| p.g).collect(),
+        t: pts.iter().map(|p| p.t).collect(),
+        l: pts.iter().map(|p| p.l).collect(),
+        s: pts.iter().map(|p| p.closed).collect(),
+        gs: pts.iter().map(|p| p.controller_closed).collect(),
+    }
+}
+
+fn responses_dict<'py>(py: Python<'py>, f: Vec<f64>, r: Responses) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("f", f.into_pyarray(py))?;
+    d.set_item("G", r.g.into_pyarray(py))?;
+    d.set_item("T", r.t.into_pyarray(py))?;
+    d.set_item("L", r.l.into_pyarray(py))?;
+    d.set_item("sensitivity", r.s.into_pyarray(py))?;
+    d.set_item("G_closed", r.gs.into_pyarray(py))?;
+    Ok(d)
+}
+
+fn budget_dict<'py>(py: Python<'py>, b: &NoiseBudget) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("f", b.f.clone().into_pyarray(py))?;
+    for (name, col) in NoiseBudget::NAMES.iter().zip(b.columns()) {
+        if !col.is_empty() {
+            d.set_item(*name, col.clone().into_pyarray(py))?;
+        }
+    }
+    Ok(d)
+}
+
+/// Analyses `design` as `armlock analyze` does and returns its parts as a dict (the Python
+/// `Analysis` class wraps it): `summary` (the content of the CLI's summary.json), the
+/// responses of the delayed loop on `f` (default: the analysis grid, dense around the
+/// arm's nulls), those of the economized loop (if any) and the noise budget.
+#[pyfunction]
+#[pyo3(signature = (design, f = None, *, doppler = true, f_min = 1e-5, f_max = 1e5, per_decade = 200))]
+pub fn analyze<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    f: Option<PyReadonlyArray1<'py, f64>>,
+    doppler: bool,
+    f_min: f64,
+    f_max: f64,
+    per_decade: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let design = design_arg(design)?;
+    let settings = settings(f_min, f_max, per_decade)?;
+    let f_user: Option<Vec<f64>> = match &f {
+        Some(a) => {
+            let v = a.as_array().to_vec();
+            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(input(
+                    &format!("f[{i}]"),
+                    format!("{}: expected positive finite frequencies (Hz)", v[i]),
+                ));
+            }
+            Some(v)
+        }
+        None => None,
+    };
+    type Out = (
+        DesignAnalysis,
+        Vec<f64>,
+        Responses,
+        Option<(Vec<f64>, Responses)>,
+    );
+    let (a, f, delayed, econ) = py
+        .detach(|| -> armlock::Result<Out> {
+            let mut a = analyze_design(&design, &settings);
+            if doppler {
+                let day = armlock::link::doppler::shipped_day_ref()?;
+                add_doppler(&mut a, &design, day, &settings)?;
+            }
+            let lp = delayed_loop(&design);
+            let f = f_user
+                .clone()
+                .unwrap_or_else(|| frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max)));
+            let r = responses(&lp, &f);
+            let econ = econ_loop(&design).map(|le| {
+                let fe = f_user
+                    .clone()
+                    .unwrap_or_else(|| frequency_grid(&settings.grid, &[]));
+                let re = responses(&le, &fe);
+                (fe, re)
+            });
+            Ok((a, f, r, econ))
+        })
+        .py_err()?;
+    let out = PyDict::new(py);
+    out.set_item("summary", to_pyobj(py, &a)?)?;
+    out.set_item("delayed", responses_dict(py, f, delayed)?)?;
+    match econ {
+        Some((fe, re)) => out.set_item("econ", responses_dict(py, fe, re)?)?,
+        None => out.set_item("econ", py.None())?,
+    }
+    out.set_item("budget", budget_dict(py, &a.budget)?)?;
+    Ok(out)
+}
