@@ -112,7 +112,7 @@ def test_doppler_array_and_bad_input():
         armlock.simulate("grace-fo", duration=1.0, save_rate="fast")
     with pytest.raises(ValueError, match="doppler"):
         armlock.simulate("grace-fo", duration=1.0, doppler=np.array([np.nan, 1.0]))
-    with pytest.raises(ValueError):
+    with pytest.raises(FileNotFoundError):
         armlock.Run.load("/nonexistent/run")
 
 
@@ -145,3 +145,31 @@ def test_the_gil_is_released_during_a_run():
     during = [t for t in ticks if t0 < t < t0 + wall]
     # A thread holding the GIL would have starved the ticker for the whole run.
     assert wall < 0.2 or len(during) > 0.3 * wall / 0.01
+
+
+CTRL_C = """
+import os, signal, sys, threading, time
+import armlock
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+t0 = time.perf_counter()
+try:
+    armlock.simulate("grace-fo", model="econ", duration=1e6, seed=1, doppler=None)
+    print("not interrupted")
+except KeyboardInterrupt as e:
+    r = e.run
+    print(time.perf_counter() - t0, r.completed, r.status, len(r), r.manifest["duration_simulated_s"])
+"""
+
+
+def test_ctrl_c_stops_the_run_and_keeps_what_was_simulated():
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", CTRL_C], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    wall, completed, *rest = p.stdout.split()
+    assert completed == "False" and "interrupted" in p.stdout
+    # Stopped within a second of the signal (the run alone would take minutes).
+    assert float(wall) < 3.0
+    simulated = float(rest[-1])
+    assert 0 < simulated < 1e6 and int(rest[-2]) > 0
