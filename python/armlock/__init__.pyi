@@ -12,12 +12,29 @@ from ._armlock import RunError as RunError
 from ._armlock import __version__ as __version__
 from ._armlock import presets as presets
 
+__all__ = [
+    "Analysis",
+    "Design",
+    "Doppler",
+    "InputError",
+    "LoopResponse",
+    "Run",
+    "RunError",
+    "analyze",
+    "asd",
+    "doppler",
+    "presets",
+    "simulate",
+    "__version__",
+]
+
 _Path = Union[str, os.PathLike[str]]
 _DesignLike = Union[Design, str, os.PathLike[str]]
 _F64 = npt.NDArray[np.float64]
 _C128 = npt.NDArray[np.complex128]
 
 class LoopResponse:
+    def __init__(self, d: Dict[str, _F64]) -> None: ...
     f: _F64
     G: _C128
     T: _C128
@@ -26,6 +43,7 @@ class LoopResponse:
     G_closed: _C128
 
 class Analysis:
+    def __init__(self, raw: Dict[str, Any]) -> None: ...
     delayed: LoopResponse
     econ: Optional[LoopResponse]
     budget: Dict[str, _F64]
@@ -76,6 +94,7 @@ def analyze(
 ) -> Analysis: ...
 
 class Run:
+    def __init__(self, raw: Dict[str, Any]) -> None: ...
     t: _F64
     channels: Dict[str, _F64]
     manifest: Dict[str, Any]
@@ -175,6 +194,7 @@ def asd(
 ) -> Dict[str, Any]: ...
 
 class Doppler:
+    def __init__(self, raw: Dict[str, Any]) -> None: ...
     t: _F64
     one_way: _F64
     dt: float

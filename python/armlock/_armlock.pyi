@@ -1,10 +1,23 @@
 """Type stubs of the Rust extension armlock._armlock (wrapped by the armlock package)."""
 
 import os
-from typing import Any, Dict, List, Optional, Union
+from typing import Any, Dict, List, Optional, Union, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = [
+    "Design",
+    "InputError",
+    "RunError",
+    "analyze",
+    "asd",
+    "doppler",
+    "load_run",
+    "presets",
+    "simulate",
+    "__version__",
+]
 
 __version__: str
 
@@ -14,6 +27,7 @@ class InputError(ValueError):
 class RunError(RuntimeError):
     """A run or computation that started and could not finish."""
 
+@final
 class Design:
     """A parsed, validated design (immutable; ``set`` returns a new one)."""
 
@@ -40,7 +54,7 @@ class Design:
     def controller(self) -> str: ...
     @property
     def stages(self) -> List[str]: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
 
 def presets() -> List[str]: ...
 def analyze(
