@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -332,6 +332,7 @@ def simulate(
     guard: Optional[float] = None,
     out: Optional[PathLike] = None,
     csv: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Union[Run, List[Run]]:
     """Simulate a design in the time domain (as ``armlock simulate``) and return the run.
 
@@ -348,6 +349,9 @@ def simulate(
       loop; ``guard`` (Hz) is the divergence guard on the lasers' frequency.
     - ``out``: also write the run(s) there exactly as the CLI does (run.npz,
       manifest.json; ``csv=True`` adds run.csv).
+    - ``progress``: called as ``progress(done, total)`` (simulation samples, summed over
+      the seeds) about every 100 ms and once at the end, e.g. to drive a progress bar; an
+      exception it raises stops the runs and propagates.
 
     The GIL is released while the models run. Ctrl-C stops the run at its next block and
     raises ``KeyboardInterrupt`` whose ``run`` attribute holds what was simulated. A run
@@ -377,6 +381,7 @@ def simulate(
             guard=guard,
             out=None if out is None else os.fspath(out),
             csv=csv,
+            progress=progress,
         )
     except KeyboardInterrupt as e:
         if hasattr(e, "run"):

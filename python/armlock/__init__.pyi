@@ -1,7 +1,7 @@
 """Type stubs of the armlock package."""
 
 import os
-from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -139,6 +139,7 @@ def simulate(
     guard: Optional[float] = None,
     out: Optional[_Path] = None,
     csv: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Run: ...
 @overload
 def simulate(
@@ -159,6 +160,7 @@ def simulate(
     guard: Optional[float] = None,
     out: Optional[_Path] = None,
     csv: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
 ) -> List[Run]: ...
 @overload
 def asd(

@@ -1,7 +1,7 @@
 """Type stubs of the Rust extension armlock._armlock (wrapped by the armlock package)."""
 
 import os
-from typing import Any, Dict, List, Optional, Union, final
+from typing import Any, Callable, Dict, List, Optional, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -84,6 +84,7 @@ def simulate(
     guard: Optional[float] = None,
     out: Optional[str] = None,
     csv: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Union[Dict[str, Any], List[Dict[str, Any]]]: ...
 def load_run(dir: Union[str, os.PathLike[str]]) -> Dict[str, Any]: ...
 def asd(

@@ -22,7 +22,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -258,17 +258,13 @@ fn master_stats(x: &[f64]) -> MasterStats {
 }
 
 /// Runs one seed into memory.
-fn run_memory(plan: &Plan, seed: u64, stop: &AtomicBool) -> armlock::Result<RunData> {
+fn run_memory(plan: &Plan, seed: u64, ctl: Control) -> armlock::Result<RunData> {
     let fs = plan.info.sample_rate_hz;
     let saver = Saver::new(fs, plan.save_rate)?;
     let rate_out = saver.rate_out(fs);
     let expected = (plan.sim.config().samples() as f64 * rate_out / fs).ceil() as usize + 1;
     let mut sink = Memory::new(saver, fs, expected);
     let started = Instant::now();
-    let ctl = Control {
-        stop: Some(stop),
-        progress: None,
-    };
     let result = plan.sim.run(seed, &mut sink, ctl);
     let wall = started.elapsed().as_secs_f64();
     if let Err(e) = result {
@@ -327,7 +323,7 @@ fn armlock_version() -> String {
 }
 
 /// Runs one seed into `dir` exactly as the CLI does (cli/simulate.rs `run_seed`).
-fn run_dir(plan: &Plan, seed: u64, dir: &Path, stop: &AtomicBool) -> armlock::Result<Manifest> {
+fn run_dir(plan: &Plan, seed: u64, dir: &Path, ctl: Control) -> armlock::Result<Manifest> {
     let saver = Saver::new(plan.info.sample_rate_hz, plan.save_rate)?;
     let info = RunInfo {
         seed,
@@ -338,10 +334,6 @@ fn run_dir(plan: &Plan, seed: u64, dir: &Path, stop: &AtomicBool) -> armlock::Re
         ..Default::default()
     };
     let mut w = RunWriter::create(dir, info, saver, opts)?;
-    let ctl = Control {
-        stop: Some(stop),
-        progress: None,
-    };
     let result = plan.sim.run(seed, &mut w, ctl);
     w.finish(&result)
 }
@@ -352,30 +344,67 @@ enum Work {
     Dir(PathBuf, Vec<u64>, bool),
 }
 
-/// Runs `work` in a worker thread with the GIL released, checking for Ctrl-C every
-/// [`SIGNAL_POLL`]; returns the results and whether it was interrupted.
+/// What the calling thread and the runs share: the stop flag and the samples done, summed
+/// over the seeds (updated once per block by the models' progress reports).
+#[derive(Default)]
+struct Watch {
+    stop: AtomicBool,
+    done: AtomicU64,
+}
+
+impl Watch {
+    /// Calls `f` with one seed's control: its progress adds the seed's new samples to the
+    /// sum.
+    fn seed<R>(&self, f: impl FnOnce(Control) -> R) -> R {
+        let last = AtomicU64::new(0);
+        let report = |n: u64| {
+            let prev = last.swap(n, Ordering::Relaxed);
+            self.done.fetch_add(n - prev, Ordering::Relaxed);
+        };
+        f(Control {
+            stop: Some(&self.stop),
+            progress: Some(&report),
+        })
+    }
+}
+
+/// Runs `work` in a worker thread with the GIL released, checking for Ctrl-C (and calling
+/// `progress(done, total)`, if given) every [`SIGNAL_POLL`]; returns the results and the
+/// interrupt, if there was one.
 fn run_watched(
     py: Python<'_>,
     plan: &Plan,
     work: &Work,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Vec<armlock::Result<RunData>>, Option<PyErr>)> {
-    let stop = AtomicBool::new(false);
+    let watch = Watch::default();
+    let seeds = match work {
+        Work::Memory(s) | Work::Dir(_, s, _) => s.len() as u64,
+    };
+    let total = plan.sim.config().samples() * seeds;
     let mut interrupt = None;
+    let mut callback_error = None;
     let results = std::thread::scope(|s| {
         let (tx, rx) = std::sync::mpsc::channel::<()>();
-        let stop = &stop;
+        let watch = &watch;
         let worker = s.spawn(move || {
             let out = match work {
-                Work::Memory(seeds) if seeds.len() == 1 => vec![run_memory(plan, seeds[0], stop)],
+                Work::Memory(seeds) if seeds.len() == 1 => {
+                    vec![watch.seed(|c| run_memory(plan, seeds[0], c))]
+                }
                 Work::Memory(seeds) => seeds
                     .par_iter()
-                    .map(|&seed| run_memory(plan, seed, stop))
+                    .map(|&seed| watch.seed(|c| run_memory(plan, seed, c)))
                     .collect(),
                 Work::Dir(out, seeds, false) => {
-                    vec![run_dir(plan, seeds[0], out, stop).and_then(|_| read_run(out))]
+                    vec![watch
+                        .seed(|c| run_dir(plan, seeds[0], out, c))
+                        .and_then(|_| read_run(out))]
                 }
                 Work::Dir(out, seeds, true) => {
-                    match run_ensemble(out, seeds, |seed, dir| run_dir(plan, seed, dir, stop)) {
+                    match run_ensemble(out, seeds, |seed, dir| {
+                        watch.seed(|c| run_dir(plan, seed, dir, c))
+                    }) {
                         Ok(ens) => ens
                             .runs
                             .iter()
@@ -400,16 +429,31 @@ fn run_watched(
             if done {
                 break;
             }
-            if interrupt.is_none() {
-                if let Err(e) = py.check_signals() {
-                    stop.store(true, Ordering::SeqCst);
-                    interrupt = Some(e);
+            if interrupt.is_none() && callback_error.is_none() {
+                let mut checked = py.check_signals();
+                if let (Ok(()), Some(cb)) = (&checked, progress) {
+                    let n = watch.done.load(Ordering::Relaxed);
+                    checked = cb.call1((n, total)).map(|_| ());
+                }
+                if let Err(e) = checked {
+                    watch.stop.store(true, Ordering::SeqCst);
+                    if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+                        interrupt = Some(e);
+                    } else {
+                        callback_error = Some(e);
+                    }
                 }
             }
         }
         // The worker's own panics are caught here and become an exception.
         py.detach(|| worker.join())
     });
+    if let Some(e) = callback_error {
+        return Err(e);
+    }
+    if let (Some(cb), None) = (progress, &interrupt) {
+        cb.call1((watch.done.load(Ordering::Relaxed), total))?;
+    }
     match results {
         Ok(r) => Ok((r, interrupt)),
         Err(_) => Err(RunError::new_err(
@@ -439,7 +483,7 @@ fn run_dict<'py>(py: Python<'py>, r: RunData) -> PyResult<Bound<'py, PyDict>> {
     design, model = "econ", duration = None, seed = 1, *, seeds = None, save_rate = None,
     doppler = None, doppler_dt = 0.1, doppler_start = 0.0, laser_noise = true,
     shot_noise = true, master_noise_only = false, open_loop = false, guard = None,
-    out = None, csv = false
+    out = None, csv = false, progress = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -460,6 +504,7 @@ pub fn simulate<'py>(
     guard: Option<f64>,
     out: Option<PathBuf>,
     csv: bool,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let design = design_arg(design)?;
     let (rate, full) = match save_rate {
@@ -508,7 +553,7 @@ pub fn simulate<'py>(
         Some(dir) => Work::Dir(dir, seed_list, ensemble),
         None => Work::Memory(seed_list),
     };
-    let (results, interrupt) = run_watched(py, &plan, &work)?;
+    let (results, interrupt) = run_watched(py, &plan, &work, progress.as_ref())?;
     let runs = PyList::empty(py);
     for r in results {
         runs.append(run_dict(py, r.py_err()?)?)?;

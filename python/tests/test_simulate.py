@@ -173,3 +173,19 @@ def test_ctrl_c_stops_the_run_and_keeps_what_was_simulated():
     assert float(wall) < 3.0
     simulated = float(rest[-1])
     assert 0 < simulated < 1e6 and int(rest[-2]) > 0
+
+
+def test_progress_reports_samples_summed_over_seeds():
+    calls = []
+    armlock.simulate("grace-fo", model="econ", duration=500.0, seeds=[1, 2],
+                     progress=lambda done, total: calls.append((done, total)))
+    total = 2 * 500 * 4000
+    assert calls and all(t == total for _, t in calls)
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and done[-1] == total
+
+    def boom(done, total):
+        raise ValueError("stop here")
+
+    with pytest.raises(ValueError, match="stop here"):
+        armlock.simulate("grace-fo", model="econ", duration=1e5, doppler=None, progress=boom)
