@@ -1,16 +1,15 @@
 //! `analyze`: the exact-delay frequency-domain analysis of a design, as `armlock analyze`.
 
 use crate::design::design_arg;
-use crate::errors::{input, to_pyobj, IntoPy};
-use armlock::response::analysis::{add_doppler, analyze_design, delayed_loop, econ_loop};
-use armlock::response::{frequency_grid, DesignAnalysis, Loop, MarginSettings, NoiseBudget};
+use crate::errors::{input, json_to_py, IntoPy};
+use armlock::response::{frequency_grid, Loop, MarginSettings, NoiseBudget};
+use armlock::run::{AnalyzeRequest, AnalyzeResult, DesignSource, DopplerSource};
 use num_complex::Complex64;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// The analysis settings, validated with the CLI's rules and messages (`--f-min` ...).
-// TODO(round 1): the library's AnalyzeRequest validates these; call it instead.
+/// The analysis settings, validated with the CLI's rules (cli/analyze.rs `settings`).
 fn settings(f_min: f64, f_max: f64, per_decade: usize) -> PyResult<MarginSettings> {
     let ok = |x: f64| x.is_finite() && x > 0.0;
     if !ok(f_min) || !ok(f_max) || f_min >= f_max {
@@ -105,41 +104,50 @@ pub fn analyze<'py>(
         }
         None => None,
     };
+    let req = AnalyzeRequest {
+        design: DesignSource::Given(Box::new(design)),
+        overrides: Vec::new(),
+        doppler: if doppler {
+            DopplerSource::Shipped
+        } else {
+            DopplerSource::None
+        },
+        settings,
+        out: None,
+        figures: false,
+    };
     type Out = (
-        DesignAnalysis,
+        AnalyzeResult,
         Vec<f64>,
         Responses,
         Option<(Vec<f64>, Responses)>,
     );
-    let (a, f, delayed, econ) = py
+    let (r, f, delayed, econ) = py
         .detach(|| -> armlock::Result<Out> {
-            let mut a = analyze_design(&design, &settings);
-            if doppler {
-                let day = armlock::link::doppler::shipped_day_ref()?;
-                add_doppler(&mut a, &design, day, &settings)?;
-            }
-            let lp = delayed_loop(&design);
+            let r = armlock::run::analyze(&req)?;
+            let g = &req.settings.grid;
+            // The CLI's response.csv grids: dense around the nulls for the delayed loop.
+            let lp = r.system.delayed_loop();
             let f = f_user
                 .clone()
-                .unwrap_or_else(|| frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max)));
-            let r = responses(&lp, &f);
-            let econ = econ_loop(&design).map(|le| {
-                let fe = f_user
-                    .clone()
-                    .unwrap_or_else(|| frequency_grid(&settings.grid, &[]));
+                .unwrap_or_else(|| frequency_grid(g, &lp.nulls(g.f_max)));
+            let resp = responses(&lp, &f);
+            let econ = r.system.econ_loop().map(|le| {
+                let fe = f_user.clone().unwrap_or_else(|| frequency_grid(g, &[]));
                 let re = responses(&le, &fe);
                 (fe, re)
             });
-            Ok((a, f, r, econ))
+            Ok((r, f, resp, econ))
         })
         .py_err()?;
     let out = PyDict::new(py);
-    out.set_item("summary", to_pyobj(py, &a)?)?;
+    // summary.json's own text, so `to_dict()` is what the CLI writes.
+    out.set_item("summary", json_to_py(py, &r.json)?)?;
     out.set_item("delayed", responses_dict(py, f, delayed)?)?;
     match econ {
         Some((fe, re)) => out.set_item("econ", responses_dict(py, fe, re)?)?,
         None => out.set_item("econ", py.None())?,
     }
-    out.set_item("budget", budget_dict(py, &a.budget)?)?;
+    out.set_item("budget", budget_dict(py, &r.analysis.budget)?)?;
     Ok(out)
 }
