@@ -145,7 +145,7 @@ impl FrameSink for Memory {
 }
 
 /// A finished run: its arrays and manifest.
-struct RunData {
+struct RunArrays {
     t: Vec<f64>,
     cols: Vec<(String, Vec<f64>)>,
     manifest: Manifest,
@@ -174,7 +174,7 @@ fn master_stats(x: &[f64]) -> MasterStats {
 }
 
 /// Runs one seed of `plan` into memory, with a manifest as the writer's (no files).
-fn run_memory(plan: &SimulatePlan, seed: u64, ctl: Control) -> armlock::Result<RunData> {
+fn run_memory(plan: &SimulatePlan, seed: u64, ctl: Control) -> armlock::Result<RunArrays> {
     let fs = plan.sample_rate_hz();
     let saver = Saver::new(fs, plan.save_rate_hz)?;
     let rate_out = saver.rate_out(fs);
@@ -228,7 +228,7 @@ fn run_memory(plan: &SimulatePlan, seed: u64, ctl: Control) -> armlock::Result<R
         completed,
         status,
     };
-    Ok(RunData {
+    Ok(RunArrays {
         t: sink.t,
         cols,
         manifest,
@@ -284,7 +284,7 @@ impl Watch {
 }
 
 /// Runs the plan's seeds (in parallel for an ensemble).
-fn run_all(plan: &SimulatePlan, work: &Work, watch: &Watch) -> Vec<armlock::Result<RunData>> {
+fn run_all(plan: &SimulatePlan, work: &Work, watch: &Watch) -> Vec<armlock::Result<RunArrays>> {
     match (work, &plan.seeds) {
         (Work::Memory, Seeds::One(seed)) => vec![watch.seed(|c| run_memory(plan, *seed, c))],
         (Work::Memory, Seeds::Ensemble(seeds)) => seeds
@@ -317,7 +317,7 @@ fn run_watched(
     plan: &SimulatePlan,
     work: &Work,
     progress: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(Vec<armlock::Result<RunData>>, Option<PyErr>)> {
+) -> PyResult<(Vec<armlock::Result<RunArrays>>, Option<PyErr>)> {
     let watch = Watch::default();
     let total = plan.samples_per_seed() * plan.seeds.list().len() as u64;
     let mut interrupt = None;
@@ -375,7 +375,7 @@ fn run_watched(
     }
 }
 
-fn run_dict<'py>(py: Python<'py>, r: RunData) -> PyResult<Bound<'py, PyDict>> {
+fn run_dict<'py>(py: Python<'py>, r: RunArrays) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("manifest", to_pyobj(py, &r.manifest)?)?;
     d.set_item("t", r.t.into_pyarray(py))?;
@@ -491,34 +491,28 @@ pub fn simulate<'py>(
     Ok(value)
 }
 
-/// Reads a run directory written by the CLI (or `simulate(out=...)`).
-// TODO(round 1): the library's reader (sim/output/read.rs, RunData::load) replaces this.
-fn read_run(dir: &Path) -> armlock::Result<RunData> {
-    let manifest = Manifest::read(&dir.join("manifest.json"))?;
-    let file = dir.join("run.npz");
-    let fname = file.display().to_string();
-    let f = std::fs::File::open(&file).map_err(|e| armlock::Error::io(&file, e))?;
-    let bad = |e: ndarray_npy::ReadNpzError| {
-        armlock::Error::input(&fname, format!("not a readable .npz: {e}"))
-    };
-    let mut npz = ndarray_npy::NpzReader::new(f).map_err(bad)?;
-    let mut get = |name: &str| -> armlock::Result<Vec<f64>> {
-        let a: ndarray::Array1<f64> = npz.by_name(&format!("{name}.npy")).map_err(|e| {
-            armlock::Error::input(
-                format!("{fname}: {name}"),
-                format!("expected a 1-D float64 array: {e}"),
-            )
-        })?;
-        Ok(a.to_vec())
-    };
-    let t = get("t")?;
-    let mut cols = Vec::new();
-    for c in &manifest.channels {
-        if c.name != "t" {
-            cols.push((c.name.clone(), get(&c.name)?));
-        }
+/// Reads a run directory written by the CLI (or `simulate(out=...)`) with the library's
+/// reader: every array the manifest lists, `t` first.
+fn read_run(dir: &Path) -> armlock::Result<RunArrays> {
+    let mut r = armlock::sim::output::RunData::load(dir)?;
+    let t = r.channel("t")?;
+    let names: Vec<String> = r
+        .manifest
+        .channels
+        .iter()
+        .filter(|c| c.name != "t")
+        .map(|c| c.name.clone())
+        .collect();
+    let mut cols = Vec::with_capacity(names.len());
+    for n in names {
+        let x = r.channel(&n)?;
+        cols.push((n, x));
     }
-    Ok(RunData { t, cols, manifest })
+    Ok(RunArrays {
+        t,
+        cols,
+        manifest: r.manifest,
+    })
 }
 
 /// Reads a run directory written by `armlock simulate` (`run.npz`, `manifest.json`) as a
