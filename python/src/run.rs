@@ -85,14 +85,17 @@ fn positive(name: &str, x: f64) -> PyResult<f64> {
     }
 }
 
+/// A model by its registered name (`armlock::sim::MODELS`: a new model needs no change here).
 fn model_arg(model: &str) -> PyResult<Model> {
-    match model.to_ascii_lowercase().as_str() {
-        "hifi" => Ok(Model::Hifi),
-        "econ" => Ok(Model::Econ),
-        _ => Err(input(
-            "model",
-            format!("unknown model `{model}`: expected hifi or econ"),
-        )),
+    match armlock::sim::model_named(&model.to_ascii_lowercase()) {
+        Some(m) => Ok(m.model),
+        None => {
+            let names: Vec<&str> = armlock::sim::MODELS.iter().map(|m| m.name).collect();
+            Err(input(
+                "model",
+                format!("unknown model `{model}`: expected {}", names.join(" or ")),
+            ))
+        }
     }
 }
 
