@@ -34,3 +34,6 @@ pub mod spectral;
 pub mod system;
 
 pub use error::{Error, Result};
+
+/// The library's version (written into every manifest and summary).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -20,7 +20,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _armlock(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("__version__", armlock::VERSION)?;
     m.add("InputError", py.get_type::<errors::InputError>())?;
     m.add("RunError", py.get_type::<errors::RunError>())?;
     m.add_class::<design::Design>()?;

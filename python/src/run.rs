@@ -241,7 +241,7 @@ fn run_memory(plan: &SimulatePlan, seed: u64, ctl: Control) -> armlock::Result<R
 /// The version the manifests carry: the library's (the binding is built and versioned with
 /// the library it wraps, from the same workspace).
 fn armlock_version() -> String {
-    env!("CARGO_PKG_VERSION").to_string()
+    armlock::VERSION.to_string()
 }
 
 /// Where a call's runs go.

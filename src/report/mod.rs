@@ -236,7 +236,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     let sr = sr?;
 
     let mut summary = serde_json::Map::new();
-    summary.insert("armlock_version".into(), json!(env!("CARGO_PKG_VERSION")));
+    summary.insert("armlock_version".into(), json!(crate::VERSION));
     summary.insert("design".into(), json!(design.name));
     summary.insert("quick".into(), json!(opts.quick));
     summary.insert("with_doppler".into(), json!(dop.is_some()));

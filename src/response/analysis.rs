@@ -302,6 +302,6 @@ pub fn analyze_system(sys: &System, settings: &MarginSettings) -> DesignAnalysis
         budget_dominant,
         doppler_pulling: None,
         settings: settings.clone(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
+        version: crate::VERSION.to_string(),
     }
 }

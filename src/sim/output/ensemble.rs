@@ -101,7 +101,7 @@ where
         })
         .collect();
     let manifest = EnsembleManifest {
-        armlock_version: env!("CARGO_PKG_VERSION").to_string(),
+        armlock_version: crate::VERSION.to_string(),
         seeds: seeds.to_vec(),
         completed: runs.iter().all(|r| r.completed),
         runs,

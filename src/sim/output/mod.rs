@@ -377,7 +377,7 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
             files.push("run.csv".into());
         }
         let manifest = Manifest {
-            armlock_version: env!("CARGO_PKG_VERSION").to_string(),
+            armlock_version: crate::VERSION.to_string(),
             save_rate_hz: down.rate_out(fs_in),
             decimator_delay_s: down.delay_s(),
             channels: names
