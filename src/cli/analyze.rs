@@ -4,33 +4,38 @@ use armlock::response::{DesignAnalysis, LoopReport, MarginSettings};
 use armlock::run::{AnalyzeRequest, DopplerSource};
 use armlock::Error;
 use std::fmt::Write as _;
+
+use super::{AFTER_HELP, DESIGN_HELP, INPUTS, JSON_HELP, OPTIONS, OUTPUTS};
 use std::path::PathBuf;
 
 /// Arguments.
 #[derive(clap::Args, Debug)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// Design: a preset name (`grace-fo`, `table2`) or a design file (TOML).
-    #[arg(long, default_value = "grace-fo")]
+    #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = DESIGN_HELP, help_heading = INPUTS)]
     pub design: String,
-    /// Output directory (created if missing).
-    #[arg(long, default_value = "armlock-analyze")]
-    pub out: PathBuf,
-    /// Print summary.json to stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
     /// Skip the Doppler: by default the pulling estimate (paper eq. 3) and the budget's
-    /// Doppler term use the shipped GRACE day (round-trip Doppler = twice one-way), by
-    /// Parseval on the series and from Welch PSDs at several resolutions.
-    #[arg(long)]
+    /// Doppler term use the shipped GRACE day (round-trip Doppler = twice one-way).
+    #[arg(long, help_heading = INPUTS)]
     pub no_doppler: bool,
-    /// Lowest frequency of the analysis grid (Hz).
-    #[arg(long, default_value_t = 1e-5)]
+    /// Output directory (created if missing): summary.json, response.csv, budget.csv and the
+    /// Bode, Nyquist and budget figures.
+    #[arg(long, value_name = "DIR", default_value = "armlock-analyze", help_heading = OUTPUTS)]
+    pub out: PathBuf,
+    #[arg(long, help = JSON_HELP, help_heading = OUTPUTS)]
+    pub json: bool,
+    /// Also print every unity-gain crossing, the other figures of merit, the noise budget
+    /// and the Doppler estimates with their settings (all of it is in summary.json).
+    #[arg(short, long, help_heading = OUTPUTS)]
+    pub verbose: bool,
+    /// Lowest frequency of the analysis grid, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 1e-5, allow_hyphen_values = true, help_heading = OPTIONS)]
     pub f_min: f64,
-    /// Highest frequency of the analysis grid (Hz).
-    #[arg(long, default_value_t = 1e5)]
+    /// Highest frequency of the analysis grid, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 1e5, allow_hyphen_values = true, help_heading = OPTIONS)]
     pub f_max: f64,
-    /// Points per decade of the base log grid.
-    #[arg(long, default_value_t = 200)]
+    /// Points per decade of the base log grid (the grid is dense around every arm null).
+    #[arg(long, value_name = "N", default_value_t = 200, help_heading = OPTIONS)]
     pub per_decade: usize,
 }
 
@@ -75,14 +80,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let r = armlock::run::analyze(&req)?;
     if args.json {
         println!("{}", r.json);
-    } else {
-        print!("{}", summary_text(&r.analysis));
-        println!("wrote {}", args.out.display());
+        return Ok(());
+    }
+    print!("{}", brief_text(&r.analysis));
+    if args.verbose {
+        print!("{}", detail_text(&r.analysis));
+    }
+    println!(
+        "\nwrote {}/: summary.json (every number), response.csv, budget.csv, figures",
+        args.out.display()
+    );
+    if !args.verbose {
+        println!("--verbose prints every crossing, the budget and the Doppler settings");
     }
     Ok(())
 }
 
-/// Frequency with a sensible unit.
+/// Frequency with a sensible unit (4 decimals: the detail tables).
 fn hz(f: f64) -> String {
     if f < 1.0 {
         format!("{:.4} mHz", f * 1e3)
@@ -93,6 +107,49 @@ fn hz(f: f64) -> String {
     }
 }
 
+/// Frequency with a sensible unit and 4 significant digits (the brief summary).
+fn hz4(f: f64) -> String {
+    let (v, unit) = if f < 1e-3 {
+        (f * 1e6, "uHz")
+    } else if f < 1.0 {
+        (f * 1e3, "mHz")
+    } else if f < 1e3 {
+        (f, "Hz")
+    } else {
+        (f * 1e-3, "kHz")
+    };
+    let decimals = match v.abs() {
+        x if x >= 100.0 => 1,
+        x if x >= 10.0 => 2,
+        _ => 3,
+    };
+    format!("{v:.decimals$} {unit}")
+}
+
+/// A budget curve's name in words (summary.json keeps the field names).
+fn source_name(key: &str) -> &str {
+    match key {
+        "free_running" => "free-running laser noise",
+        "master_laser" => "master laser noise",
+        "repeater_residual" => "repeater residual noise",
+        "master_shot" => "master shot noise",
+        "repeater_shot" => "repeater shot noise",
+        "doppler" => "Doppler pulling",
+        "total" => "total",
+        other => other,
+    }
+}
+
+/// A loop's name in words.
+fn loop_name(r: &LoopReport) -> &str {
+    match r.name.as_str() {
+        "delayed" => "delayed loop",
+        "econ" => "economized loop",
+        other => other,
+    }
+}
+
+/// The Nyquist verdict of a loop in one line (with the growing poles if unstable).
 fn verdict_line(r: &LoopReport) -> String {
     match &r.nyquist {
         None => format!(
@@ -119,7 +176,7 @@ fn verdict_line(r: &LoopReport) -> String {
                 ));
             }
             format!(
-                "UNSTABLE ({} encirclements; growing poles: {})",
+                "UNSTABLE (Nyquist: {} encirclements of -1; growing poles: {})",
                 v.encirclements,
                 if poles.is_empty() {
                     "none found".to_string()
@@ -133,7 +190,7 @@ fn verdict_line(r: &LoopReport) -> String {
 
 fn loop_section(out: &mut String, r: &LoopReport) {
     let m = &r.margins;
-    let _ = writeln!(out, "\n[{}] {}", r.name, r.description);
+    let _ = writeln!(out, "\n{}: {}", loop_name(r), r.description);
     let _ = writeln!(out, "{}", verdict_line(r));
     if !r.growing_poles.poles.is_empty() {
         let _ = writeln!(out, "  poles seeded by: {}", r.growing_poles.approximation);
@@ -181,7 +238,11 @@ fn loop_section(out: &mut String, r: &LoopReport) {
     row(
         out,
         "unity-gain crossings",
-        format!("{} ({} in pairs around nulls)", m.crossings.len(), paired),
+        format!(
+            "{} ({} in pairs around arm nulls)",
+            m.crossings.len(),
+            paired
+        ),
     );
     for c in &m.crossings {
         let _ = writeln!(
@@ -192,8 +253,10 @@ fn loop_section(out: &mut String, r: &LoopReport) {
             c.arg_l_deg,
             c.phase_margin_deg,
             c.delay_margin_s,
-            c.around_null
-                .map_or(String::new(), |n| format!("  (pair around null {})", hz(n)))
+            c.around_null.map_or(String::new(), |n| format!(
+                "  (pair around arm null {})",
+                hz(n)
+            ))
         );
     }
     if let Some(c) = m.min_phase_margin {
@@ -205,7 +268,7 @@ fn loop_section(out: &mut String, r: &LoopReport) {
                 c.phase_margin_deg,
                 hz(c.f),
                 c.around_null
-                    .map_or(String::new(), |n| format!(" (around null {})", hz(n)))
+                    .map_or(String::new(), |n| format!(" (around arm null {})", hz(n)))
             ),
         );
     }
@@ -285,13 +348,137 @@ fn loop_section(out: &mut String, r: &LoopReport) {
     row(out, "controller log-slope", slopes.join(", "));
 }
 
-fn summary_text(a: &DesignAnalysis) -> String {
+/// The brief summary: the verdict first, then the margins, the requirements and the pulling.
+fn brief_text(a: &DesignAnalysis) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "armlock analyze: design {} ({})", a.design, a.origin);
+    let d = &a.delayed;
+    let _ = writeln!(out, "design {} ({})", a.design, a.origin);
+    let _ = writeln!(out, "verdict: {}", verdict_line(d));
+    if let Some(e) = &a.econ {
+        let _ = writeln!(out, "  economized loop: {}", verdict_line(e));
+    }
+    for r in std::iter::once(d).chain(&a.econ) {
+        if r.nyquist_matches_poles == Some(false) {
+            let _ = writeln!(
+                out,
+                "  WARNING ({}): the Nyquist count and the number of right-half-plane roots \
+                 found differ",
+                loop_name(r)
+            );
+        }
+    }
+    let m = &d.margins;
+    let _ = writeln!(out, "\nmargins of the delayed loop ({})", d.description);
+    let row = |out: &mut String, k: &str, v: String| {
+        let _ = writeln!(out, "  {k:<28} {v}");
+    };
+    let ugf = |c: &armlock::response::Crossing| {
+        format!("{}, phase margin {:.1} deg", hz4(c.f), c.phase_margin_deg)
+    };
+    match m.lower_ugf {
+        Some(c) => row(&mut out, "lower unity-gain frequency", ugf(&c)),
+        None => row(&mut out, "lower unity-gain frequency", "none".into()),
+    }
+    match m.upper_ugf {
+        Some(c) => row(&mut out, "upper unity-gain frequency", ugf(&c)),
+        None => row(&mut out, "upper unity-gain frequency", "none".into()),
+    }
+    if let Some(c) = m.min_phase_margin {
+        row(
+            &mut out,
+            "smallest phase margin",
+            format!(
+                "{:.1} deg at {}{}",
+                c.phase_margin_deg,
+                hz4(c.f),
+                c.around_null.map_or(String::new(), |n| format!(
+                    " (a crossing next to the arm null at {})",
+                    hz4(n)
+                ))
+            ),
+        );
+    }
+    row(
+        &mut out,
+        "gain margin",
+        match m.gain_margin {
+            Some(g) => format!("{:+.1} dB at {}", g.gain_margin_db, hz4(g.f)),
+            None => "infinite (the phase never crosses -180 deg)".into(),
+        },
+    );
+    row(
+        &mut out,
+        "modulus margin",
+        format!(
+            "min |1 + L| = {:.3} at {}",
+            m.modulus_margin.value,
+            hz4(m.modulus_margin.f)
+        ),
+    );
+    row(
+        &mut out,
+        "max noise enhancement",
+        format!(
+            "{:.2} dB at {}",
+            m.peak_noise_enhancement.db,
+            hz4(m.peak_noise_enhancement.f)
+        ),
+    );
+    let paired = m
+        .crossings
+        .iter()
+        .filter(|c| c.around_null.is_some())
+        .count();
+    row(
+        &mut out,
+        "unity-gain crossings",
+        format!("{} ({paired} in pairs around arm nulls)", m.crossings.len()),
+    );
+    if let Some(p) = &a.doppler_pulling {
+        row(
+            &mut out,
+            "Doppler pulling",
+            format!(
+                "{:.2} MHz RMS (paper eq. 3, {:.1} h of {})",
+                p.delayed_hz / 1e6,
+                p.duration_s / 3600.0,
+                if p.source.starts_with("embedded") {
+                    "the shipped GRACE day"
+                } else {
+                    "ranging data"
+                }
+            ),
+        );
+    }
+    if let Some(e) = &a.econ {
+        let em = &e.margins;
+        let f = |c: Option<armlock::response::Crossing>| {
+            c.map_or("none".to_string(), |c| {
+                format!("{} (PM {:.1} deg)", hz4(c.f), c.phase_margin_deg)
+            })
+        };
+        let _ = writeln!(
+            out,
+            "economized loop: lower UGF {}, upper UGF {}",
+            f(em.lower_ugf),
+            f(em.upper_ugf)
+        );
+    }
+    out
+}
+
+/// The details behind `--verbose`: every figure of merit of each loop, the Doppler
+/// estimates with their settings and the noise budget.
+fn detail_text(a: &DesignAnalysis) -> String {
+    let mut out = String::new();
     let _ = writeln!(
         out,
-        "grid {} .. {} Hz, {} points/decade, dense around every null (offsets down to {:e} relative)",
-        a.settings.grid.f_min, a.settings.grid.f_max, a.settings.grid.points_per_decade, a.settings.grid.null_min_rel
+        "\ngrid {} .. {} Hz, {} points/decade, dense around every arm null (offsets down to \
+         {:e} relative)",
+        a.settings.grid.f_min,
+        a.settings.grid.f_max,
+        a.settings.grid.points_per_decade,
+        a.settings.grid.null_min_rel
     );
     loop_section(&mut out, &a.delayed);
     if let Some(e) = &a.econ {
@@ -300,31 +487,42 @@ fn summary_text(a: &DesignAnalysis) -> String {
     if let Some(p) = &a.doppler_pulling {
         let _ = writeln!(
             out,
-            "\nDoppler pulling (eq. 3, {:.1} s of {} at {} s, Parseval, mean and end-to-end line removed):",
+            "\nDoppler pulling (paper eq. 3) from {:.1} s of {} at {} s:",
             p.duration_s, p.source, p.dt_s
         );
         let _ = writeln!(
             out,
-            "  delayed loop {:.2} MHz RMS (with the FFT's wrap-around step: {:.2} MHz)",
-            p.delayed_hz / 1e6,
-            p.delayed_with_wraparound_hz / 1e6
+            "  delayed loop     {:.2} MHz RMS (Parseval over the whole series, mean and \
+             end-to-end line removed)",
+            p.delayed_hz / 1e6
         );
         if let Some(e) = p.econ_hz {
-            let _ = writeln!(out, "  econ loop    {:.2} MHz RMS", e / 1e6);
+            let _ = writeln!(out, "  economized loop  {:.2} MHz RMS (the same)", e / 1e6);
         }
+        let _ = writeln!(
+            out,
+            "  delayed loop     {:.2} MHz RMS keeping the end-to-end line (an artefact: the \
+             FFT sees a jump from the last sample back to the first)",
+            p.delayed_with_wraparound_hz / 1e6
+        );
         for q in &p.psd {
             let _ = writeln!(
                 out,
-                "  from a PSD, {:>6} samples/segment ({:.2e} Hz bins): delayed loop {:.2} MHz",
+                "  from a Welch PSD, {:>6} samples/segment ({:.2e} Hz resolution): {:.2} MHz",
                 q.nperseg,
                 q.resolution_hz,
                 q.delayed_hz / 1e6
             );
         }
     }
-    let _ = writeln!(out, "\nnoise budget (delayed loop) dominant source:");
+    let _ = writeln!(out, "\nnoise budget of the delayed loop, largest source:");
     for (f, name, v) in &a.budget_dominant {
-        let _ = writeln!(out, "  {:<10} {name} ({v:.3e} Hz/sqrt(Hz))", hz(*f));
+        let _ = writeln!(
+            out,
+            "  at {:<10} {} ({v:.3e} Hz/√Hz)",
+            hz(*f),
+            source_name(name)
+        );
     }
     out
 }

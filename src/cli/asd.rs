@@ -2,8 +2,8 @@
 //!
 //! Reads `.npz` (one array per channel, `t` skipped), `.npy` (one series), CSV (a header
 //! naming the columns) and plain one-column text; the sample rate comes from the run's
-//! `manifest.json` next to the file (`save_rate_hz`) or from `--rate`. Writes `asd.csv`,
-//! `asd.json` and `asd.svg`/`asd.png` into `--out`.
+//! `manifest.json` next to the file (`save_rate_hz`) or from `--sample-rate`. Writes
+//! `asd.csv`, `asd.json` and `asd.svg`/`asd.png` into `--out` (default `armlock-asd/`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -17,52 +17,81 @@ use armlock::spectral::{
 };
 use armlock::{Error, Result};
 
+use super::{AFTER_HELP, INPUTS, JSON_HELP, OPTIONS, OUTPUTS};
+
+/// Estimator (`--method`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Log-spaced frequencies, resolution growing with frequency (Troebs & Heinzel).
+    Lpsd,
+    /// Welch's averaged periodogram: one resolution at every frequency.
+    Welch,
+}
+
+/// Per-segment detrending (`--detrend`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DetrendArg {
+    /// Keep the segment as it is.
+    #[value(alias = "off")]
+    None,
+    /// Remove the segment's mean.
+    #[value(alias = "constant")]
+    Mean,
+    /// Remove the segment's least-squares line.
+    Linear,
+}
+
 /// Arguments.
 #[derive(clap::Args, Debug)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// Input files: .npz, .npy, .csv or plain text (one number per line).
-    #[arg(required = true)]
+    /// Input files: .npz (one array per channel, `t` skipped), .npy, .csv (a header naming
+    /// the columns) or plain text (one number per line).
+    #[arg(required = true, value_name = "FILE", display_order = 0, help_heading = INPUTS)]
     pub files: Vec<PathBuf>,
-    /// Channel (array or CSV column) to analyse; repeat for several (default: all but `t`).
-    #[arg(long = "channel")]
+    /// Channel (array or CSV column) to analyse; repeat for several [default: all but `t`].
+    #[arg(long = "channel", value_name = "NAME", display_order = 1, help_heading = INPUTS)]
     pub channels: Vec<String>,
-    /// Estimator.
-    #[arg(long, default_value = "lpsd", value_parser = |s: &str| Method::parse(s).map_err(|e| e.to_string()))]
-    pub method: Method,
-    /// Sample rate in Hz for files without a `manifest.json` next to them.
-    #[arg(long)]
-    pub rate: Option<f64>,
-    /// Window: hann, rect, nuttall, bh92, kaiser:BETA.
-    #[arg(long, default_value = "hann", value_parser = |s: &str| Window::parse(s).map_err(|e| e.to_string()))]
-    pub window: Window,
-    /// Per-segment detrending: none, mean, linear.
-    #[arg(long, default_value = "mean", value_parser = |s: &str| Detrend::parse(s).map_err(|e| e.to_string()))]
-    pub detrend: Detrend,
-    /// Overlap fraction (default: 0.5 for Welch, the window's recommended one for LPSD).
-    #[arg(long)]
-    pub overlap: Option<f64>,
-    /// Welch segment length in samples (default: a power of two giving >= 8 averages).
-    #[arg(long)]
-    pub nperseg: Option<usize>,
-    /// LPSD: desired number of frequencies (Jdes).
-    #[arg(long, default_value_t = 1000)]
-    pub jdes: usize,
-    /// LPSD: desired number of averages (Kdes).
-    #[arg(long, default_value_t = 100)]
-    pub kdes: usize,
-    /// Unit of the series, for the plot's axis label (e.g. Hz for frequency noise).
-    #[arg(long, default_value = "unit")]
+    /// Sample rate of the data, Hz, for files without a `manifest.json` next to them (a run's
+    /// manifest gives `save_rate_hz`).
+    #[arg(long, value_name = "HZ", alias = "rate", allow_hyphen_values = true, display_order = 2, help_heading = INPUTS)]
+    pub sample_rate: Option<f64>,
+    /// Output directory (created if missing): asd.csv, asd.json, asd.svg, asd.png.
+    #[arg(long, value_name = "DIR", default_value = "armlock-asd", help_heading = OUTPUTS)]
+    pub out: PathBuf,
+    #[arg(long, help = JSON_HELP, help_heading = OUTPUTS)]
+    pub json: bool,
+    /// Unit of the series, for the figure's axis label (e.g. Hz for frequency noise).
+    #[arg(long, default_value = "unit", help_heading = OUTPUTS)]
     pub unit: String,
     /// Draw the 68% uncertainty band of each trace.
-    #[arg(long)]
+    #[arg(long, help_heading = OUTPUTS)]
     pub band: bool,
+    /// Estimator.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = MethodArg::Lpsd, help_heading = OPTIONS)]
+    pub method: MethodArg,
+    /// Window: hann, rect, nuttall, bh92 or kaiser:BETA.
+    #[arg(long, value_name = "WINDOW", default_value = "hann", value_parser = |s: &str| Window::parse(s).map_err(|e| e.to_string()), help_heading = OPTIONS)]
+    pub window: Window,
+    /// Per-segment detrending.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = DetrendArg::Mean, help_heading = OPTIONS)]
+    pub detrend: DetrendArg,
+    /// Overlap fraction [default: 0.5 for Welch, the window's recommended one for LPSD].
+    #[arg(long, value_name = "FRACTION", help_heading = OPTIONS)]
+    pub overlap: Option<f64>,
+    /// Welch: segment length in samples [default: a power of two giving >= 8 averages].
+    #[arg(long, value_name = "N", help_heading = OPTIONS)]
+    pub nperseg: Option<usize>,
+    /// LPSD: desired number of frequencies (Jdes).
+    #[arg(long, value_name = "N", default_value_t = 1000, help_heading = OPTIONS)]
+    pub jdes: usize,
+    /// LPSD: desired number of averages (Kdes).
+    #[arg(long, value_name = "N", default_value_t = 100, help_heading = OPTIONS)]
+    pub kdes: usize,
     /// Also stitch all traces (different sample rates) into one, column `stitched`; each
     /// trace is used from 4x its lowest frequency to 0.8 of its Nyquist frequency.
-    #[arg(long)]
+    #[arg(long, help_heading = OPTIONS)]
     pub stitch: bool,
-    /// Output directory.
-    #[arg(long, default_value = ".")]
-    pub out: PathBuf,
 }
 
 /// One series to analyse.
@@ -73,17 +102,28 @@ struct Trace {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (method, window, detrend) = (args.method, args.window, args.detrend);
-    if let Some(r) = args.rate {
+    let method = match args.method {
+        MethodArg::Lpsd => Method::Lpsd,
+        MethodArg::Welch => Method::Welch,
+    };
+    let detrend = match args.detrend {
+        DetrendArg::None => Detrend::None,
+        DetrendArg::Mean => Detrend::Mean,
+        DetrendArg::Linear => Detrend::Linear,
+    };
+    let window = args.window;
+    if let Some(r) = args.sample_rate {
         if !(r.is_finite() && r > 0.0) {
-            return Err(
-                Error::input("--rate", format!("{r}: expected a positive rate in Hz")).into(),
-            );
+            return Err(Error::input(
+                "--sample-rate",
+                format!("{r}: expected a positive rate in Hz"),
+            )
+            .into());
         }
     }
     let mut traces = Vec::new();
     for file in &args.files {
-        traces.extend(read_traces(file, &args.channels, args.rate)?);
+        traces.extend(read_traces(file, &args.channels, args.sample_rate)?);
     }
     let mut planner = WelchPlanner::new();
     let mut spectra = Vec::with_capacity(traces.len());
@@ -154,7 +194,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     write_csv(&args.out.join("asd.csv"), &traces, &spectra)?;
-    write_json(
+    let doc = write_json(
         &args.out.join("asd.json"),
         &traces,
         &spectra,
@@ -163,6 +203,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     let seam_hz: Vec<f64> = seams.iter().filter_map(|s| s["f_hz"].as_f64()).collect();
     plot(&args, &traces, &spectra, &seam_hz)?;
+    if args.json {
+        return super::print_json(&doc);
+    }
     eprintln!(
         "asd: {} trace(s) -> {}",
         traces.len(),
@@ -179,7 +222,8 @@ fn name_origin(e: Error, name: &str) -> Error {
     }
 }
 
-/// The sample rate for `file`: `save_rate_hz` from `manifest.json` next to it, or `--rate`.
+/// The sample rate for `file`: `save_rate_hz` from `manifest.json` next to it, or
+/// `--sample-rate`.
 fn sample_rate(file: &Path, rate: Option<f64>) -> Result<f64> {
     let manifest = file
         .parent()
@@ -211,7 +255,7 @@ fn sample_rate(file: &Path, rate: Option<f64>) -> Result<f64> {
         if let Some(r) = rate {
             if (r - fs).abs() > 1e-9 * fs {
                 return Err(Error::input(
-                    "--rate",
+                    "--sample-rate",
                     format!(
                         "{r} Hz contradicts {} (save_rate_hz = {fs})",
                         manifest.display()
@@ -224,7 +268,7 @@ fn sample_rate(file: &Path, rate: Option<f64>) -> Result<f64> {
     rate.ok_or_else(|| {
         Error::input(
             file.display().to_string(),
-            "no sample rate: no manifest.json next to the file; give --rate HZ",
+            "no sample rate: no manifest.json next to the file; give --sample-rate HZ",
         )
     })
 }
@@ -401,7 +445,7 @@ fn write_json(
     spectra: &[Spectrum],
     method: Method,
     seams: &[serde_json::Value],
-) -> Result<()> {
+) -> Result<serde_json::Value> {
     let per: Vec<serde_json::Value> = traces
         .iter()
         .zip(spectra)
@@ -432,7 +476,8 @@ fn write_json(
         "seams": seams,
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::failed(e.to_string()))?;
-    std::fs::write(path, text).map_err(|e| Error::io(path, e))
+    std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
+    Ok(doc)
 }
 
 fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum], seams: &[f64]) -> anyhow::Result<()> {

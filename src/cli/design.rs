@@ -1,10 +1,12 @@
 //! `armlock design`: list the built-in designs, or print one as a file to start from.
 
+use super::{AFTER_HELP, DESIGN_HELP, INPUTS, OPTIONS};
 use armlock::design::{Design, PRESETS};
 use clap::Subcommand;
 
 /// Arguments.
 #[derive(clap::Args, Debug)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
     #[command(subcommand)]
     command: Cmd,
@@ -13,14 +15,16 @@ pub struct Args {
 #[derive(Subcommand, Debug)]
 enum Cmd {
     /// Names and one-line descriptions of the built-in designs.
+    #[command(after_help = AFTER_HELP)]
     List,
     /// Print a preset's TOML text (a file to start from: `armlock design show grace-fo > my.toml`),
     /// or check a design file and print its parsed stages and expressions.
+    #[command(after_help = AFTER_HELP)]
     Show {
-        /// A preset name or a design file.
+        #[arg(value_name = "FILE|NAME", help = DESIGN_HELP, help_heading = INPUTS)]
         design: String,
         /// Print the parsed design (stages, expressions, settings) even for a preset.
-        #[arg(long)]
+        #[arg(long, help_heading = OPTIONS)]
         parsed: bool,
     },
 }

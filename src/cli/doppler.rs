@@ -1,5 +1,6 @@
 //! `armlock doppler`: ranging data through the paper's Doppler chain, with every stage saved.
 
+use super::{AFTER_HELP, INPUTS, JSON_HELP, OPTIONS, OUTPUTS};
 use anyhow::Context;
 use armlock::link::doppler::{self, ChainConfig, ChainOutput, DopplerSummary};
 use armlock::link::readers::{FlagPolicy, Format, Kind, L1bQuantity, ReadOptions};
@@ -8,69 +9,84 @@ use ndarray::Array1;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// Ranging-file format (`--format`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum FormatArg {
+    /// From the first line: `header:` L1B, `D/M/YYYY,...` shipped CSV, else CSV.
     Auto,
+    /// The shipped day's CSV layout.
     Shipped,
+    /// A CSV with a header naming the columns.
     Csv,
+    /// GRACE-FO Level-1B RL04 ASCII (KBR1B or LRI1B).
     L1b,
 }
 
+/// What to do with flagged L1B records (`--flagged`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum FlaggedArg {
+    /// Keep them (they are still reported).
     Use,
+    /// Drop them; a dropped record inside the data leaves a gap, which is an error.
     Reject,
 }
 
+/// Which L1B quantity (`--l1b-quantity`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum QuantityArg {
+    /// `biased_range` (m), finite-differenced by the chain like the paper's.
     Range,
+    /// `range_rate` (m/s), used directly.
     RangeRate,
 }
 
 /// Arguments of `armlock doppler`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
     /// Ranging file: the shipped CSV layout, a CSV with a header, or a GRACE-FO L1B product
-    /// (KBR1B/LRI1B). Default: the embedded GRACE day 2010-07-27.
-    #[arg(long = "in", value_name = "FILE")]
+    /// (KBR1B/LRI1B) [default: the embedded GRACE day 2010-07-27].
+    #[arg(long = "in", value_name = "FILE", help_heading = INPUTS)]
     input: Option<PathBuf>,
-    /// Output directory.
-    #[arg(long, value_name = "DIR", default_value = "armlock-doppler")]
-    out: PathBuf,
     /// Input format.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_enum, default_value = "auto", help_heading = INPUTS)]
     format: FormatArg,
     /// CSV: time column name.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", help_heading = INPUTS)]
     time_col: Option<String>,
     /// CSV: range column name.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", help_heading = INPUTS)]
     range_col: Option<String>,
     /// CSV: range-rate column name.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", help_heading = INPUTS)]
     range_rate_col: Option<String>,
     /// CSV: units for columns whose names carry none, e.g. `km` or `time=s,range=km`.
-    #[arg(long, value_name = "UNITS")]
+    #[arg(long, value_name = "UNITS", help_heading = INPUTS)]
     units: Option<String>,
     /// L1B: keep or reject records flagged as interpolated or phase breaks.
-    #[arg(long, value_enum, default_value = "use")]
+    #[arg(long, value_enum, value_name = "POLICY", default_value = "use", help_heading = INPUTS)]
     flagged: FlaggedArg,
     /// L1B: which quantity to use.
-    #[arg(long, value_enum, default_value = "range")]
+    #[arg(long, value_enum, value_name = "QUANTITY", default_value = "range", help_heading = INPUTS)]
     l1b_quantity: QuantityArg,
-    /// Laser wavelength (nm).
-    #[arg(long, default_value_t = 1064.0)]
-    wavelength_nm: f64,
-    /// Chain rate (Hz).
-    #[arg(long, default_value_t = 10.0)]
-    rate_hz: f64,
-    /// FIR length.
-    #[arg(long, default_value_t = 128)]
+    /// Output directory (created if missing): doppler.npz, doppler.csv, doppler_asd.csv,
+    /// summary.json, figures.
+    #[arg(long, value_name = "DIR", default_value = "armlock-doppler", help_heading = OUTPUTS)]
+    out: PathBuf,
+    #[arg(long, help = JSON_HELP, help_heading = OUTPUTS)]
+    json: bool,
+    /// Laser wavelength, nm.
+    #[arg(long, value_name = "NM", alias = "wavelength-nm", default_value_t = 1064.0, help_heading = OPTIONS)]
+    wavelength: f64,
+    /// Sample rate of the chain and of the Doppler series it writes, Hz.
+    #[arg(long, value_name = "HZ", alias = "rate-hz", default_value_t = 10.0, help_heading = OPTIONS)]
+    sample_rate: f64,
+    /// Low-pass FIR length (taps).
+    #[arg(long, value_name = "N", default_value_t = 128, help_heading = OPTIONS)]
     fir_taps: usize,
-    /// FIR -6 dB frequency (Hz).
-    #[arg(long, default_value_t = 0.3)]
-    fir_cutoff_hz: f64,
+    /// Low-pass FIR -6 dB frequency, Hz.
+    #[arg(long, value_name = "HZ", alias = "fir-cutoff-hz", default_value_t = 0.3, help_heading = OPTIONS)]
+    fir_cutoff: f64,
 }
 
 /// Runs `armlock doppler`.
@@ -97,10 +113,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..ReadOptions::default()
     };
     let cfg = ChainConfig {
-        wavelength_m: args.wavelength_nm * 1e-9,
-        rate_hz: args.rate_hz,
+        wavelength_m: args.wavelength * 1e-9,
+        rate_hz: args.sample_rate,
         fir_taps: args.fir_taps,
-        fir_cutoff_hz: args.fir_cutoff_hz,
+        fir_cutoff_hz: args.fir_cutoff,
     };
     let out = doppler::process(args.input.as_deref(), &opts, &cfg)?;
     let summary = doppler::summarize(&out.series, out.data.report.median_step_s);
@@ -120,13 +136,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     series_figure(&out).save(&args.out, "doppler_series")?;
     files.extend(["doppler_series.svg", "doppler_series.png"]);
-    write_json(
+    let doc = write_json(
         &args.out.join("summary.json"),
         &out,
         &summary,
         &files,
         &notes,
     )?;
+    if args.json {
+        return super::print_json(&doc);
+    }
     print_summary(&out, &summary, &args.out);
     for n in &notes {
         println!("  note: {n}");
@@ -272,7 +291,7 @@ fn write_json(
     s: &DopplerSummary,
     files: &[&str],
     notes: &[String],
-) -> anyhow::Result<()> {
+) -> anyhow::Result<serde_json::Value> {
     let v = serde_json::json!({
         "source": o.series.source,
         "input": o.data.source,
@@ -293,7 +312,7 @@ fn write_json(
     });
     let text = serde_json::to_string_pretty(&v)?;
     std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
-    Ok(())
+    Ok(v)
 }
 
 fn print_summary(o: &ChainOutput, s: &DopplerSummary, dir: &Path) {

@@ -1,17 +1,42 @@
-//! Command-line interface: one file per subcommand.
+//! Command-line interface: one file per subcommand. The conventions every command keeps
+//! (help sections, option names, default outputs, `--json`, exit codes) are in docs/cli.md.
 
 mod analyze;
 mod asd;
+mod completions;
 mod design;
 mod doppler;
 mod reproduce;
 mod simulate;
 
-use clap::{Parser, Subcommand};
+use clap::{Arg, ArgAction, CommandFactory, FromArgMatches, Parser, Subcommand};
+
+/// Help headings: every command groups its options under these, in this order.
+pub(crate) const INPUTS: &str = "Inputs";
+pub(crate) const OUTPUTS: &str = "Outputs";
+pub(crate) const OPTIONS: &str = "Options";
+
+/// The one wording of `--design` (every command that reads a design uses it).
+pub(crate) const DESIGN_HELP: &str = "Design file or preset name; see `armlock design list`";
+
+/// The one wording of `--json`.
+pub(crate) const JSON_HELP: &str =
+    "Print the summary as one JSON document on stdout (the summary file's content) instead of \
+     the text summary";
+
+/// Exit codes and where to read more, under every command's help.
+pub(crate) const AFTER_HELP: &str = "Exit codes: 0 success, 1 a run that failed or diverged \
+     (partial output kept), 2 bad input, 130 interrupted. Conventions: docs/cli.md.";
 
 /// Design and simulate arm-locking loops (GRACE-FO LRI, LISA-style links).
 #[derive(Parser, Debug)]
-#[command(name = "armlock", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "armlock",
+    version,
+    about,
+    long_about = None,
+    after_help = AFTER_HELP
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -21,7 +46,7 @@ struct Cli {
 enum Command {
     /// Reproduce Thorpe & McKenzie (2015) end to end into a report (the main job).
     Reproduce(reproduce::Args),
-    /// Exact-delay frequency-domain analysis: margins, stability, figures.
+    /// Exact-delay frequency-domain analysis: stability verdict, margins, figures.
     Analyze(analyze::Args),
     /// List the built-in designs or print one as a file to start from.
     Design(design::Args),
@@ -31,12 +56,52 @@ enum Command {
     Doppler(doppler::Args),
     /// Amplitude spectral densities (Welch or LPSD) of saved series.
     Asd(asd::Args),
+    /// Print a shell completion script to stdout.
+    Completions(completions::Args),
+    /// Print the man page (roff) to stdout.
+    #[command(after_help = AFTER_HELP)]
+    Man,
+}
+
+/// The command tree with the one help layout (what is parsed, completed and in the man page).
+pub(crate) fn command() -> clap::Command {
+    layout(Cli::command(), true)
+}
+
+/// Puts `-h/--help` of every subcommand under the last heading, "Options", after Inputs
+/// and Outputs: clap's own help flag has no heading and would open the page with a second
+/// "Options" section. (`-V/--version` is the top level's only.)
+fn layout(cmd: clap::Command, top: bool) -> clap::Command {
+    let mut cmd = if top {
+        cmd
+    } else {
+        cmd.disable_help_flag(true).arg(
+            Arg::new("help")
+                .short('h')
+                .long("help")
+                .action(ArgAction::Help)
+                .help("Print help")
+                .help_heading(OPTIONS),
+        )
+    };
+    let names: Vec<String> = cmd
+        .get_subcommands()
+        .map(|s| s.get_name().to_string())
+        .collect();
+    for n in names {
+        cmd = cmd.mut_subcommand(n, |s| layout(s, false));
+    }
+    cmd
 }
 
 /// Runs the command line and returns the process exit code
-/// (0 success, 1 a run that failed, 2 bad input).
+/// (0 success, 1 a run that failed, 2 bad input; 130 after Ctrl-C is exited directly).
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    restore_sigpipe();
+    let cli = match Cli::from_arg_matches(&command().get_matches()) {
+        Ok(c) => c,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Analyze(a) => analyze::run(a),
@@ -44,6 +109,8 @@ pub fn main() -> i32 {
         Command::Simulate(a) => simulate::run(a),
         Command::Doppler(a) => doppler::run(a),
         Command::Asd(a) => asd::run(a),
+        Command::Completions(a) => completions::completions(a),
+        Command::Man => completions::man(),
     };
     match result {
         Ok(()) => 0,
@@ -54,10 +121,26 @@ pub fn main() -> i32 {
     }
 }
 
+/// Rust ignores SIGPIPE, so printing into a closed pipe (`armlock analyze -v | head`) would
+/// panic in `println!`; the default action ends the process quietly like other Unix tools.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at start-up, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 /// Exit code for an error: bad input (2) if an [`armlock::Error`] in the chain says so.
 fn exit_code(e: &anyhow::Error) -> i32 {
     e.chain()
         .find_map(|c| c.downcast_ref::<armlock::Error>())
         .map(|e| e.exit_code())
         .unwrap_or(1)
+}
+
+/// Prints a JSON document on stdout (the `--json` convention: one document, pretty, newline).
+pub(crate) fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
 }

@@ -1,21 +1,25 @@
 //! `armlock reproduce`: the paper end to end into a report folder.
 
+use super::{AFTER_HELP, DESIGN_HELP, INPUTS, JSON_HELP, OPTIONS, OUTPUTS};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments.
 #[derive(clap::Args, Debug)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// Output folder (created): index.html, report.md, figures, summary.json, runs/.
-    #[arg(long, default_value = "armlock-report")]
-    pub out: PathBuf,
-    /// Shortened runs (hifi 1 s and 50 s, econ 2 ks, fewer lock times) for a first look.
-    #[arg(long)]
-    pub quick: bool,
-    /// The design under study: a preset name or a design file.
-    #[arg(long, default_value = "grace-fo")]
+    #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = DESIGN_HELP, help_heading = INPUTS)]
     pub design: String,
+    /// Output directory (created if missing): index.html, report.md, figures, summary.json,
+    /// runs/.
+    #[arg(long, value_name = "DIR", default_value = "armlock-report", help_heading = OUTPUTS)]
+    pub out: PathBuf,
+    #[arg(long, help = JSON_HELP, help_heading = OUTPUTS)]
+    pub json: bool,
+    /// Shortened runs (hifi 1 s and 50 s, econ 2 ks, fewer lock times) for a first look.
+    #[arg(long, help_heading = OPTIONS)]
+    pub quick: bool,
 }
 
 /// Runs the reproduction.
@@ -40,6 +44,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let out = armlock::report::reproduce(&opts, &progress)?;
+    if args.json {
+        return super::print_json(&out.summary);
+    }
     println!(
         "wrote {} ({} files) in {:.1} s",
         opts.out.join("index.html").display(),

@@ -5,6 +5,7 @@
 //! `--save-rate` says otherwise. Exit codes: 0 complete, 1 diverged or failed (what was
 //! saved is kept), 2 bad input, 130 interrupted by Ctrl-C (what was saved is kept).
 
+use super::{AFTER_HELP, DESIGN_HELP, INPUTS, OPTIONS, OUTPUTS};
 use anyhow::Context;
 use armlock::run::{self, DopplerSource, SimulatePlan, SimulateRequest};
 use armlock::sim::output::{parse_seeds, Manifest};
@@ -39,60 +40,61 @@ pub enum SaveRate {
 
 /// Arguments of `armlock simulate`.
 #[derive(clap::Args, Debug)]
-#[command(
-    after_help = "Exit codes: 0 complete, 1 diverged or failed (partial output kept), \
-                        2 bad input, 130 interrupted (partial output kept)."
-)]
+#[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// The model.
-    #[arg(long, value_enum, default_value_t = ModelArg::Hifi)]
-    pub model: ModelArg,
-    /// Simulated time, s [default: 10 for hifi, 10000 for econ].
-    #[arg(long, value_name = "S", value_parser = positive, allow_hyphen_values = true)]
-    pub duration: Option<f64>,
-    /// Noise seed.
-    #[arg(long, default_value_t = 1, conflicts_with = "seeds")]
-    pub seed: u64,
-    /// An ensemble of seeds run in parallel: `A..B` (inclusive) or `A,B,C`, into
-    /// OUT/seed-NNNN/ with OUT/ensemble.json.
-    #[arg(long, value_name = "LIST", value_parser = seeds_arg)]
-    pub seeds: Option<SeedList>,
-    /// Rate of the saved samples, Hz, or `full` [default: full for hifi <= 10 s, else 10].
-    #[arg(long, value_name = "HZ|full", value_parser = save_rate_arg, allow_hyphen_values = true)]
-    pub save_rate: Option<SaveRate>,
-    /// Also write run.csv.
-    #[arg(long)]
-    pub csv: bool,
-    /// Output directory.
-    #[arg(long, value_name = "DIR", default_value = "armlock-sim")]
-    pub out: PathBuf,
-    /// Design file or preset name.
-    #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo")]
+    #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = DESIGN_HELP, help_heading = INPUTS)]
     pub design: String,
     /// Ranging data for the Doppler input (any format `armlock doppler` reads)
     /// [default: the shipped day].
-    #[arg(long, value_name = "FILE", conflicts_with = "no_doppler")]
+    #[arg(long, value_name = "FILE", conflicts_with = "no_doppler", help_heading = INPUTS)]
     pub doppler: Option<PathBuf>,
     /// Start time within the Doppler data, s.
-    #[arg(long, value_name = "S", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true, help_heading = INPUTS)]
     pub doppler_start: f64,
     /// No Doppler at all.
-    #[arg(long)]
+    #[arg(long, help_heading = INPUTS)]
     pub no_doppler: bool,
+    /// Output directory (created if missing): run.npz, manifest.json (with --seeds:
+    /// OUT/seed-NNNN/ and OUT/ensemble.json).
+    #[arg(long, value_name = "DIR", default_value = "armlock-sim", help_heading = OUTPUTS)]
+    pub out: PathBuf,
+    /// Rate of the saved samples, Hz, or `full` [default: full for hifi <= 10 s, else 10].
+    #[arg(long, value_name = "HZ|full", value_parser = save_rate_arg, allow_hyphen_values = true, help_heading = OUTPUTS)]
+    pub save_rate: Option<SaveRate>,
+    /// Also write run.csv.
+    #[arg(long, help_heading = OUTPUTS)]
+    pub csv: bool,
+    /// Print the summary as one JSON document on stdout (manifest.json's content; with
+    /// --seeds, ensemble.json's) instead of the text summary.
+    #[arg(long, help_heading = OUTPUTS)]
+    pub json: bool,
+    /// The model.
+    #[arg(long, value_enum, default_value_t = ModelArg::Hifi, help_heading = OPTIONS)]
+    pub model: ModelArg,
+    /// Simulated time, s [default: 10 for hifi, 10000 for econ].
+    #[arg(long, value_name = "S", value_parser = positive, allow_hyphen_values = true, help_heading = OPTIONS)]
+    pub duration: Option<f64>,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1, conflicts_with = "seeds", help_heading = OPTIONS)]
+    pub seed: u64,
+    /// An ensemble of seeds run in parallel: `A..B` (inclusive) or `A,B,C`, into
+    /// OUT/seed-NNNN/ with OUT/ensemble.json.
+    #[arg(long, value_name = "LIST", value_parser = seeds_arg, help_heading = OPTIONS)]
+    pub seeds: Option<SeedList>,
     /// Switch off both lasers' free-running noise.
-    #[arg(long)]
+    #[arg(long, help_heading = OPTIONS)]
     pub no_laser_noise: bool,
     /// Switch off both phasemeters' shot noise.
-    #[arg(long)]
+    #[arg(long, help_heading = OPTIONS)]
     pub no_shot_noise: bool,
     /// Only the master laser's free-running noise.
-    #[arg(long, conflicts_with_all = ["no_laser_noise", "no_shot_noise"])]
+    #[arg(long, conflicts_with_all = ["no_laser_noise", "no_shot_noise"], help_heading = OPTIONS)]
     pub master_noise_only: bool,
     /// Keep the master loop open for the whole run (controller off).
-    #[arg(long)]
+    #[arg(long, help_heading = OPTIONS)]
     pub open_loop: bool,
     /// Guard range on the lasers' frequency, Hz [default: the design's, 5 GHz].
-    #[arg(long, value_name = "HZ", value_parser = positive, allow_hyphen_values = true)]
+    #[arg(long, value_name = "HZ", value_parser = positive, allow_hyphen_values = true, help_heading = OPTIONS)]
     pub guard: Option<f64>,
 }
 
@@ -184,8 +186,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     install_ctrlc();
     match &args.seeds {
-        None => single(&plan, args.seed, &args.out),
-        Some(SeedList(seeds)) => ensemble(&plan, seeds, &args.out),
+        None => single(&plan, args.seed, &args.out, args.json),
+        Some(SeedList(seeds)) => ensemble(&plan, seeds, &args.out, args.json),
     }
 }
 
@@ -213,7 +215,7 @@ fn progress_message(done: u64, fs: f64, bar: &ProgressBar) -> String {
     )
 }
 
-fn single(plan: &SimulatePlan, seed: u64, out: &Path) -> anyhow::Result<()> {
+fn single(plan: &SimulatePlan, seed: u64, out: &Path, json: bool) -> anyhow::Result<()> {
     let fs = plan.sample_rate_hz();
     let bar = progress_bar(plan.samples_per_seed());
     let report = |done: u64| {
@@ -232,11 +234,15 @@ fn single(plan: &SimulatePlan, seed: u64, out: &Path) -> anyhow::Result<()> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    print_summary(&m, out);
+    if json {
+        super::print_json(&m)?;
+    } else {
+        print_summary(&m, out);
+    }
     finish_status(&[(&m, out)])
 }
 
-fn ensemble(plan: &SimulatePlan, seeds: &[u64], out: &Path) -> anyhow::Result<()> {
+fn ensemble(plan: &SimulatePlan, seeds: &[u64], out: &Path, json: bool) -> anyhow::Result<()> {
     let bar = progress_bar(plan.samples_per_seed() * seeds.len() as u64);
     let fs = plan.sample_rate_hz();
     let started = Instant::now();
@@ -254,6 +260,11 @@ fn ensemble(plan: &SimulatePlan, seeds: &[u64], out: &Path) -> anyhow::Result<()
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    if json {
+        if let Some(e) = &summary.ensemble {
+            super::print_json(e)?;
+        }
+    }
     let mut manifests = Vec::new();
     for r in summary.runs {
         match r.manifest {
@@ -261,15 +272,17 @@ fn ensemble(plan: &SimulatePlan, seeds: &[u64], out: &Path) -> anyhow::Result<()
             Err(e) => eprintln!("seed {}: {e}", r.seed),
         }
     }
-    println!(
-        "ensemble of {} seeds in {} ({:.2} s wall), listed in {}",
-        seeds.len(),
-        out.display(),
-        started.elapsed().as_secs_f64(),
-        out.join("ensemble.json").display()
-    );
-    for (m, dir) in &manifests {
-        print_summary(m, dir);
+    if !json {
+        println!(
+            "ensemble of {} seeds in {} ({:.2} s wall), listed in {}",
+            seeds.len(),
+            out.display(),
+            started.elapsed().as_secs_f64(),
+            out.join("ensemble.json").display()
+        );
+        for (m, dir) in &manifests {
+            print_summary(m, dir);
+        }
     }
     let refs: Vec<(&Manifest, &Path)> = manifests.iter().map(|(m, d)| (m, d.as_path())).collect();
     if refs.len() < seeds.len() {
