@@ -9,7 +9,7 @@ use std::io::Write;
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = AFTER_HELP,
-    after_long_help = "Install, for example:\n  \
+    after_long_help = "Install where the shell looks for completions, e.g.\n  \
         bash: armlock completions bash > ~/.local/share/bash-completion/completions/armlock\n  \
         zsh:  armlock completions zsh > ~/.zfunc/_armlock (with fpath+=~/.zfunc)\n  \
         fish: armlock completions fish > ~/.config/fish/completions/armlock.fish\n\n\

@@ -154,7 +154,10 @@ fn bad_input_exits_2_naming_the_problem() {
     // Plain text without a rate.
     let txt = tmp.path().join("x.txt");
     std::fs::write(&txt, "1\n2\n3\n").unwrap();
-    check(armlock(&[txt.to_str().unwrap(), "--out", o_s]), "--rate");
+    check(
+        armlock(&[txt.to_str().unwrap(), "--out", o_s]),
+        "--sample-rate",
+    );
     // NaN in a series.
     std::fs::write(&txt, "1\n2\nNaN\n4\n".repeat(100)).unwrap();
     check(

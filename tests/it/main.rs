@@ -6,6 +6,7 @@ mod common;
 
 mod analyze_cli;
 mod asd_cli;
+mod cli;
 mod design_errors;
 mod design_expr;
 mod design_presets;
@@ -30,8 +31,8 @@ mod response_closed_form;
 mod response_fixtures;
 mod response_poles;
 mod response_presets;
-mod run_api;
 mod response_pulling;
+mod run_api;
 mod sim_doppler;
 mod sim_link;
 mod sim_spectra;
