@@ -18,6 +18,10 @@ pub struct Args {
     /// Doppler term use the shipped GRACE day (round-trip Doppler = twice one-way).
     #[arg(long, help_heading = INPUTS)]
     pub no_doppler: bool,
+    /// Requirements to judge the design against: the `[requirements]` table of a TOML file
+    /// (see docs/cli.md) [default: the design's own table, if it has one].
+    #[arg(long, value_name = "FILE", help_heading = INPUTS)]
+    pub requirements: Option<PathBuf>,
     /// Output directory (created if missing): summary.json, response.csv, budget.csv and the
     /// Bode, Nyquist and budget figures.
     #[arg(long, value_name = "DIR", default_value = "armlock-analyze", help_heading = OUTPUTS)]
@@ -77,12 +81,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out: Some(args.out.clone()),
         figures: true,
     };
+    // A requirements file is read before the analysis so that its errors come at once.
+    let file_req = args
+        .requirements
+        .as_deref()
+        .map(super::judge::load_file)
+        .transpose()?;
     let r = armlock::run::analyze(&req)?;
+    let reqs = match file_req {
+        Some(q) => q,
+        None => super::judge::of_design(&r.system)?,
+    };
+    let mut json = r.json.clone();
+    let mut verdicts = None;
+    if !super::judge::is_empty(&reqs) {
+        let v = super::judge::verdicts(&r.analysis, &r.system, &reqs)?;
+        json = with_requirements(&json, &v)?;
+        let path = args.out.join("summary.json");
+        std::fs::write(&path, &json).map_err(|e| Error::io(&path, e))?;
+        verdicts = Some(v);
+    }
     if args.json {
-        println!("{}", r.json);
+        println!("{json}");
         return Ok(());
     }
-    print!("{}", brief_text(&r.analysis));
+    print!("{}", brief_text(&r.analysis, verdicts.as_deref()));
     if args.verbose {
         print!("{}", detail_text(&r.analysis));
     }
@@ -94,6 +117,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("--verbose prints every crossing, the budget and the Doppler settings");
     }
     Ok(())
+}
+
+/// summary.json's text with a `requirements` member (the verdicts) appended, the rest of the
+/// text unchanged byte for byte.
+fn with_requirements(json: &str, v: &[armlock::requirements::Verdict]) -> anyhow::Result<String> {
+    let body = json
+        .trim_end()
+        .strip_suffix('}')
+        .ok_or_else(|| Error::failed("summary.json does not end with an object"))?
+        .trim_end();
+    let list = serde_json::to_string_pretty(v)?.replace('\n', "\n  ");
+    Ok(format!("{body},\n  \"requirements\": {list}\n}}"))
 }
 
 /// Frequency with a sensible unit (4 decimals: the detail tables).
@@ -349,7 +384,7 @@ fn loop_section(out: &mut String, r: &LoopReport) {
 }
 
 /// The brief summary: the verdict first, then the margins, the requirements and the pulling.
-fn brief_text(a: &DesignAnalysis) -> String {
+fn brief_text(a: &DesignAnalysis, verdicts: Option<&[armlock::requirements::Verdict]>) -> String {
     let mut out = String::new();
     let d = &a.delayed;
     let _ = writeln!(out, "design {} ({})", a.design, a.origin);
@@ -449,6 +484,9 @@ fn brief_text(a: &DesignAnalysis) -> String {
                 }
             ),
         );
+    }
+    if let Some(v) = verdicts {
+        out.push_str(&super::judge::text(v));
     }
     if let Some(e) = &a.econ {
         let em = &e.margins;

@@ -6,6 +6,7 @@ mod asd;
 mod completions;
 mod design;
 mod doppler;
+mod judge;
 mod reproduce;
 mod simulate;
 

@@ -401,3 +401,88 @@ fn completions_and_man_page() {
         assert!(man.contains(opt), "man page lacks {opt}");
     }
 }
+
+/// `analyze --requirements FILE`: the verdicts follow from the measured values, are listed
+/// in the text after the margins and appended to summary.json, whose other bytes stay as
+/// they are without requirements; a file without a table is bad input.
+#[test]
+fn analyze_judges_requirements() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    ok_in(d, &["analyze", "--no-doppler", "--out", "plain"]);
+    let plain_text = std::fs::read_to_string(d.join("plain/summary.json")).unwrap();
+    let plain: Value = serde_json::from_str(&plain_text).unwrap();
+    let m = &plain["delayed"]["margins"];
+    let pm = m["min_phase_margin"]["phase_margin_deg"].as_f64().unwrap();
+    let amp = m["peak_noise_enhancement"]["value"].as_f64().unwrap();
+    // 1 % past each measured value: the phase margin fails, the amplification passes.
+    std::fs::write(
+        d.join("req.toml"),
+        format!(
+            "[requirements]\nmin_phase_margin_deg = {}\nmax_noise_amplification = {}\n",
+            pm * 1.01,
+            amp * 1.01
+        ),
+    )
+    .unwrap();
+    let text = ok_in(
+        d,
+        &[
+            "analyze",
+            "--no-doppler",
+            "--requirements",
+            "req.toml",
+            "--out",
+            "req",
+        ],
+    );
+    let with_text = std::fs::read_to_string(d.join("req/summary.json")).unwrap();
+    let body = plain_text.trim_end().strip_suffix('}').unwrap().trim_end();
+    assert!(
+        with_text.starts_with(body),
+        "summary.json changed beyond the new member"
+    );
+    let with: Value = serde_json::from_str(&with_text).unwrap();
+    let v = with["requirements"].as_array().unwrap();
+    assert_eq!(v.len(), 2);
+    let find = |n: &str| v.iter().find(|x| x["name"] == n).unwrap();
+    let p = find("min_phase_margin_deg");
+    assert_eq!(p["pass"], false);
+    assert!((p["margin"].as_f64().unwrap() - 1.0 / 1.01).abs() < 1e-9);
+    let a = find("max_noise_amplification");
+    assert_eq!(a["pass"], true);
+    assert!((a["margin"].as_f64().unwrap() - 1.01).abs() < 1e-9);
+    assert!(text.contains("requirements: 1 of 2 met"), "{text}");
+    let req_line = text.lines().position(|l| l.starts_with("requirements:"));
+    let margins_line = text.lines().position(|l| l.starts_with("margins of"));
+    assert!(margins_line < req_line, "{text}");
+    assert!(text
+        .lines()
+        .any(|l| l.trim_start().starts_with("FAIL smallest phase margin")));
+    // --json prints the same document.
+    let j = ok_in(
+        d,
+        &[
+            "analyze",
+            "--no-doppler",
+            "--requirements",
+            "req.toml",
+            "--json",
+            "--out",
+            "req2",
+        ],
+    );
+    assert_eq!(serde_json::from_str::<Value>(&j).unwrap(), with);
+    std::fs::write(d.join("none.toml"), "[other]\nx = 1\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_armlock"))
+        .current_dir(d)
+        .args(["analyze", "--requirements", "none.toml", "--out", "x"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("none.toml") && e.contains("[requirements]"),
+        "{e}"
+    );
+}
