@@ -6,6 +6,7 @@ mod common;
 
 mod analyze_cli;
 mod asd_cli;
+mod cli;
 mod design_errors;
 mod design_expr;
 mod design_presets;
