@@ -33,12 +33,9 @@ fn main() -> armlock::Result<()> {
                 .hline(1.0, Style::new().dashed().color(Color::GREY), "unity"),
         )
         .panel(
-            Panel::new(
-                Axis::log("Frequency [Hz]"),
-                Axis::linear("Phase [deg]").step(90.0),
-            )
-            .series(Series::line("arg L", &f, &ph))
-            .legend(Legend::Hidden),
+            Panel::new(Axis::log("Frequency [Hz]"), Axis::degrees("Phase [deg]"))
+                .series(Series::phase("arg L", &f, &ph))
+                .legend(Legend::Hidden),
         );
     bode.save(&dir, "bode")?;
 
@@ -67,7 +64,7 @@ fn main() -> armlock::Result<()> {
         .size(1200, 600)
         .grid(1, 2)
         .panel(nyq("full", 3.0))
-        .panel(nyq("zoom", 0.3).legend(Legend::BottomLeft));
+        .panel(nyq("zoom", 0.3).legend(Legend::Hidden));
     nyquist.save(&dir, "nyquist")?;
 
     // 3. ASD with traces and a band.
@@ -92,7 +89,8 @@ fn main() -> armlock::Result<()> {
     asd.save(&dir, "asd")?;
 
     // 4. Noise budget: many traces, legend outside.
-    let mut nb = Panel::loglog("Frequency [Hz]", "ASD [Hz/√Hz]").legend(Legend::Outside);
+    // Many traces: no corner is free, the legend goes outside by itself.
+    let mut nb = Panel::loglog("Frequency [Hz]", "ASD [Hz/√Hz]");
     let names = [
         "laser",
         "clock",
@@ -141,6 +139,21 @@ fn main() -> armlock::Result<()> {
             &r[..2000],
         )));
     ts.save(&dir, "timeseries")?;
+
+    // 6. Measurements joined by a line, segments at every angle (all drawn equally wide).
+    let lt: Vec<f64> = (0..12).map(|i| i as f64 * 470.0).collect();
+    let lv: Vec<f64> = [
+        169.0, 152.0, 133.0, 79.0, 45.0, 181.0, 275.0, 252.0, 131.0, 40.0, 142.0, 179.0,
+    ]
+    .to_vec();
+    Figure::new("Lock transient")
+        .size(900, 450)
+        .panel(
+            Panel::linear("Lock time [s]", "Transient [MHz]")
+                .series(Series::line("", &lt, &lv).color(Color::BLUE))
+                .series(Series::points("runs", &lt, &lv).color(Color::BLUE)),
+        )
+        .save(&dir, "lines")?;
     let svg = ts.to_svg_string()?;
     println!("time series SVG of {n} points: {} bytes", svg.len());
     println!("wrote figures to {dir}");

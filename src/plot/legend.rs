@@ -52,7 +52,10 @@ pub(crate) fn legend_box(labels: &[&str]) -> (i32, i32) {
         .map(|l| text_size(l, LEGEND_PX, false).0)
         .max()
         .unwrap_or(0);
-    (10 + SWATCH + 8 + text_w + 10, 8 + ROW * labels.len() as i32 + 2)
+    (
+        10 + SWATCH + 8 + text_w + 10,
+        8 + ROW * labels.len() as i32 + 2,
+    )
 }
 
 /// The box of a `w x h` legend at `pos` on frame `f` (`Auto` is not a position: top right).
@@ -98,7 +101,10 @@ pub(crate) fn covered(b: &LegendBox, d: &Drawn, margin: f64) -> f64 {
     }
     for &((x, y), rad) in &d.dots {
         let m = margin + rad;
-        if x >= b.x0 as f64 - m && x <= b.x1 as f64 + m && y >= b.y0 as f64 - m && y <= b.y1 as f64 + m
+        if x >= b.x0 as f64 - m
+            && x <= b.x1 as f64 + m
+            && y >= b.y0 as f64 - m
+            && y <= b.y1 as f64 + m
         {
             len += 2.0 * rad.max(0.5);
         }
@@ -162,13 +168,7 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
     pen.rect((x0, y0), (b.x1, b.y1), bg)?;
     pen.rect((x0, y0), (b.x1, b.y1), shape(Color::rgb(175, 175, 175), 1))?;
     let (row_h, sample_w) = (ROW, SWATCH);
-    let ts = text_style(
-        LEGEND_PX,
-        false,
-        Color::BLACK,
-        HPos::Left,
-        VPos::Center,
-    );
+    let ts = text_style(LEGEND_PX, false, Color::BLACK, HPos::Left, VPos::Center);
     // The legend may stick out of a small plot area: draw it unclipped.
     let free = pen.with_rect(Rect {
         x0: f64::MIN,
@@ -209,4 +209,3 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
     }
     Ok(())
 }
-

@@ -115,13 +115,7 @@ fn draw_all<DB: DrawingBackend>(
         k,
     };
     if !fig.title.is_empty() {
-        let st = text_style(
-            tx::TITLE_PX,
-            true,
-            Color::BLACK,
-            HPos::Center,
-            VPos::Top,
-        );
+        let st = text_style(tx::TITLE_PX, true, Color::BLACK, HPos::Center, VPos::Top);
         pen.text(&fig.title, (fig.width as i32 / 2, 10), &st)?;
     }
     for ((p, _), f) in fig.panels.iter().zip(frames) {
@@ -284,13 +278,7 @@ fn draw_panel<DB: DrawingBackend>(fig_pen: &Pen<DB>, p: &Panel, f: &Frame) -> DR
         shape(Color::rgb(60, 60, 60), 1),
     )?;
     let tick_st = shape(Color::rgb(60, 60, 60), 1);
-    let xl = text_style(
-        tx::TICK_PX,
-        false,
-        Color::BLACK,
-        HPos::Center,
-        VPos::Top,
-    );
+    let xl = text_style(tx::TICK_PX, false, Color::BLACK, HPos::Center, VPos::Top);
     for t in &f.x_ticks {
         let Some(x) = f.x_px(t.value) else { continue };
         if x < rect.x0 - 0.5 || x > rect.x1 + 0.5 {
@@ -303,13 +291,7 @@ fn draw_panel<DB: DrawingBackend>(fig_pen: &Pen<DB>, p: &Panel, f: &Frame) -> DR
             pen.text(l, (xi, f.bottom + tx::TICK_LEN + 4), &xl)?;
         }
     }
-    let yl = text_style(
-        tx::TICK_PX,
-        false,
-        Color::BLACK,
-        HPos::Right,
-        VPos::Center,
-    );
+    let yl = text_style(tx::TICK_PX, false, Color::BLACK, HPos::Right, VPos::Center);
     for t in &f.y_ticks {
         let Some(y) = f.y_px(t.value) else { continue };
         if y < rect.y0 - 0.5 || y > rect.y1 + 0.5 {
@@ -336,14 +318,8 @@ fn draw_panel<DB: DrawingBackend>(fig_pen: &Pen<DB>, p: &Panel, f: &Frame) -> DR
         pen.text(&p.x.label, ((f.left + f.right) / 2, cy1 - 8), &st)?;
     }
     if !p.y.label.is_empty() {
-        let st = text_style(
-            tx::LABEL_PX,
-            false,
-            Color::BLACK,
-            HPos::Center,
-            VPos::Top,
-        )
-        .transform(FontTransform::Rotate270);
+        let st = text_style(tx::LABEL_PX, false, Color::BLACK, HPos::Center, VPos::Top)
+            .transform(FontTransform::Rotate270);
         pen.text(&p.y.label, (cx0 + 10, (f.top + f.bottom) / 2), &st)?;
     }
     if let Some(t) = &p.title {
@@ -395,4 +371,3 @@ fn draw_circle<DB: DrawingBackend>(
     }
     Ok(())
 }
-

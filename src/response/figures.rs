@@ -2,11 +2,40 @@
 //! noise budget.
 
 use super::budget::NoiseBudget;
+use super::roots::brent_root;
 use super::{db, Loop};
 use crate::plot::{Axis, Color, Figure, Legend, Marker, Panel, Series, Style};
 
-/// Bode plot: `|L|` and `|1/(1+L)|` in dB over log frequency, and their phases in degrees;
-/// `econ` adds the economized open loop (dashed) on its own grid.
+/// Unity-gain crossings `|L| = 1` of `lp` bracketed on `grid` and refined in `ln f`.
+fn unity_crossings(lp: &Loop, grid: &[f64]) -> Vec<f64> {
+    let g = |f: f64| lp.open_loop(f).norm().ln();
+    let mut out = Vec::new();
+    for w in grid.windows(2) {
+        let (a, b) = (g(w[0]), g(w[1]));
+        if a.is_finite() && b.is_finite() && (a > 0.0) != (b > 0.0) {
+            let u = brent_root(|u| g(u.exp()), w[0].ln(), w[1].ln(), 1e-12);
+            out.push(u.exp());
+        }
+    }
+    out
+}
+
+/// A frequency for a legend: "1.23 mHz", "45.6 Hz".
+fn hz(f: f64) -> String {
+    let (v, unit) = if f < 1.0 {
+        (f * 1e3, "mHz")
+    } else if f < 1e3 {
+        (f, "Hz")
+    } else {
+        (f * 1e-3, "kHz")
+    };
+    format!("{v:.3} {unit}")
+}
+
+/// Bode plot: `|L|` and `|1/(1+L)|` in dB over log frequency, and their phases in degrees
+/// (lines broken at the ±180 deg wraps, ticks at multiples of 90 deg), with the lower and
+/// upper unity-gain frequencies marked on both panels; `econ` adds the economized open
+/// loop (dashed) on its own grid.
 pub fn bode_figure(lp: &Loop, grid: &[f64], econ: Option<(&Loop, &[f64])>, title: &str) -> Figure {
     let pts = lp.bode(grid);
     let l_db: Vec<f64> = pts.iter().map(|p| db(p.l.norm())).collect();
@@ -17,16 +46,15 @@ pub fn bode_figure(lp: &Loop, grid: &[f64], econ: Option<(&Loop, &[f64])>, title
         Axis::log("Frequency [Hz]"),
         Axis::linear("Magnitude [dB]").range(-120.0, 80.0),
     )
-    .series(Series::line("open loop L = G T_arm", grid, &l_db).color(Color::BLUE))
-    .series(Series::line("closed loop 1/(1+L)", grid, &cl_db).color(Color::VERMILLION))
-    .hline(0.0, Style::new().dashed().color(Color::GREY), "")
-    .legend(Legend::TopRight);
+    .series(Series::line("open loop |L|, L = G T_arm", grid, &l_db).color(Color::BLUE))
+    .series(Series::line("closed loop |1/(1+L)|", grid, &cl_db).color(Color::VERMILLION))
+    .hline(0.0, Style::new().dotted().color(Color::GREY), "");
     let mut phase = Panel::new(
         Axis::log("Frequency [Hz]"),
-        Axis::linear("Phase [deg]").range(-180.0, 180.0),
+        Axis::degrees("Phase [deg]").range(-180.0, 180.0),
     )
-    .series(Series::points("arg L", grid, &l_deg).color(Color::BLUE))
-    .series(Series::points("arg 1/(1+L)", grid, &cl_deg).color(Color::VERMILLION))
+    .series(Series::phase("arg L", grid, &l_deg).color(Color::BLUE))
+    .series(Series::phase("arg 1/(1+L)", grid, &cl_deg).color(Color::VERMILLION))
     .legend(Legend::Hidden);
     if let Some((le, g)) = econ {
         let e: Vec<f64> = g.iter().map(|&f| db(le.open_loop(f).norm())).collect();
@@ -35,11 +63,33 @@ pub fn bode_figure(lp: &Loop, grid: &[f64], econ: Option<(&Loop, &[f64])>, title
             .map(|&f| le.open_loop(f).arg().to_degrees())
             .collect();
         mag = mag.series(
-            Series::line("economized L", g, &e)
+            Series::line("economized |L|", g, &e)
                 .color(Color::GREEN)
                 .dashed(),
         );
-        phase = phase.series(Series::points("economized arg L", g, &ep).color(Color::GREEN));
+        phase = phase.series(
+            Series::phase("economized arg L", g, &ep)
+                .color(Color::GREEN)
+                .dashed(),
+        );
+    }
+    let ugf = unity_crossings(lp, grid);
+    let ends: Vec<(f64, Marker, &str)> = match (ugf.first(), ugf.last()) {
+        (Some(&a), Some(&b)) if ugf.len() > 1 => {
+            vec![(a, Marker::Circle, "lower"), (b, Marker::Square, "upper")]
+        }
+        (Some(&a), _) => vec![(a, Marker::Circle, "")],
+        _ => Vec::new(),
+    };
+    for (f, m, which) in ends {
+        let st = Style::new().color(Color::BLACK);
+        let label = if which.is_empty() {
+            format!("UGF {}", hz(f))
+        } else {
+            format!("{which} UGF {}", hz(f))
+        };
+        mag = mag.marker(f, 0.0, m, st, label);
+        phase = phase.marker(f, lp.open_loop(f).arg().to_degrees(), m, st, "");
     }
     Figure::new(title)
         .size(1000, 750)
@@ -78,7 +128,7 @@ pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
         )
         .title(sub)
         .equal_aspect()
-        .series(Series::line("L(i 2 pi f), f > 0", &re, &im).color(Color::BLUE))
+        .series(Series::line("L(i 2π f), f > 0", &re, &im).color(Color::BLUE))
         .series(
             Series::line("f < 0", &re, &imn)
                 .color(Color::SKY_BLUE)
@@ -99,7 +149,7 @@ pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
             "-1",
         )
         .legend(if r > 10.0 {
-            Legend::TopRight
+            Legend::Auto
         } else {
             Legend::Hidden
         })
@@ -116,9 +166,9 @@ pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
         ))
 }
 
-/// The noise budget, log-log in Hz/sqrt(Hz).
+/// The noise budget, log-log in Hz/√Hz.
 pub fn budget_figure(b: &NoiseBudget, title: &str) -> Figure {
-    let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/sqrt(Hz)]")
+    let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/√Hz]")
         .series(Series::line("free-running laser", &b.f, &b.free_running).color(Color::GREY))
         .series(Series::line("master laser |1/(1+L)|", &b.f, &b.master_laser).color(Color::BLUE))
         .series(
@@ -140,7 +190,6 @@ pub fn budget_figure(b: &NoiseBudget, title: &str) -> Figure {
     }
     p = p
         .series(Series::line("total (RSS)", &b.f, &b.total).color(Color::BLACK))
-        .y_range(1e-6, 1e10)
-        .legend(Legend::BottomLeft);
+        .y_range(1e-6, 1e10);
     Figure::new(title).size(1000, 700).panel(p)
 }
