@@ -96,7 +96,7 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
 
     /// Draw an already clipped polyline.
     pub(crate) fn path(&self, pts: &[P], st: ShapeStyle) -> DResult {
-        if self.k > 1 && st.stroke_width > 1 {
+        if self.k > 1 {
             return self.wide_path(pts, st);
         }
         let mut ip: Vec<(i32, i32)> = Vec::with_capacity(pts.len());
@@ -117,22 +117,21 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
             .map_err(Self::err)
     }
 
-    /// A wide stroke on the bitmap: one filled quad per segment from the unrounded end
-    /// points, and a filled disc at each inner vertex (round join). Plotters' own wide line
-    /// truncates the quad's corner offsets towards zero (`as i32`), so a segment near 45 deg
-    /// came out about 1/sqrt(2) as wide as a horizontal one (the thin segment of the
-    /// lock-transient figure); and its polyline joins wide segments with unlimited miters,
+    /// A wide stroke on the bitmap: one quad per segment from the unrounded end points and
+    /// a disc at each inner vertex (round join), filled by sampling pixel centres. Plotters'
+    /// own wide line truncates the quad's corner offsets towards zero (`as i32`), so a
+    /// segment near 45 deg came out about 1/sqrt(2) as wide as a horizontal one (the thin
+    /// segment of the lock-transient figure), and its polygon fill adds or drops a row
+    /// depending on the slope; its polyline also joins wide segments with unlimited miters,
     /// which spike far out at the sharp corners of noisy data.
     fn wide_path(&self, pts: &[P], st: ShapeStyle) -> DResult {
         let k = self.k as f64;
-        let half = 0.5 * st.stroke_width as f64 * k;
-        let fill = ShapeStyle {
-            color: st.color,
-            filled: true,
-            stroke_width: 0,
-        };
+        let half = 0.5 * st.stroke_width.max(1) as f64 * k;
         let q: Vec<P> = pts.iter().map(|p| (p.0 * k, p.1 * k)).collect();
-        let r = |v: f64| v.round() as i32;
+        let px = ShapeStyle {
+            stroke_width: 1,
+            ..st
+        };
         for w in q.windows(2) {
             let (a, b) = (w[0], w[1]);
             let (dx, dy) = (b.0 - a.0, b.1 - a.1);
@@ -141,25 +140,72 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
                 continue;
             }
             let (nx, ny) = (-dy / l * half, dx / l * half);
-            let quad = vec![
-                (r(a.0 + nx), r(a.1 + ny)),
-                (r(b.0 + nx), r(b.1 + ny)),
-                (r(b.0 - nx), r(b.1 - ny)),
-                (r(a.0 - nx), r(a.1 - ny)),
+            let quad = [
+                (a.0 + nx, a.1 + ny),
+                (b.0 + nx, b.1 + ny),
+                (b.0 - nx, b.1 - ny),
+                (a.0 - nx, a.1 - ny),
             ];
-            self.root
-                .draw(&Polygon::new(quad, fill))
-                .map_err(Self::err)?;
+            self.fill_convex(&quad, px)?;
         }
         if q.len() > 2 {
-            let rad = half.round().max(1.0) as u32;
-            for p in &q[1..q.len() - 1] {
-                self.root
-                    .draw(&Circle::new((r(p.0), r(p.1)), rad, fill))
-                    .map_err(Self::err)?;
+            for &c in &q[1..q.len() - 1] {
+                self.fill_disc(c, half, px)?;
             }
         }
         Ok(())
+    }
+
+    /// Fill the pixels (backend coordinates) whose centres lie in the convex polygon `poly`,
+    /// one horizontal run per row: exact coverage to a pixel, the same at every slope.
+    fn fill_convex(&self, poly: &[P], px: ShapeStyle) -> DResult {
+        let (y_lo, y_hi) = poly
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.1), b.max(p.1))
+            });
+        let n = poly.len();
+        for yi in (y_lo - 0.5).ceil() as i32..=(y_hi - 0.5).floor() as i32 {
+            let yc = yi as f64 + 0.5;
+            let (mut xl, mut xr) = (f64::INFINITY, f64::NEG_INFINITY);
+            for i in 0..n {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                if (a.1 - yc) * (b.1 - yc) > 0.0 {
+                    continue;
+                }
+                let x = if a.1 == b.1 {
+                    xl = xl.min(a.0.min(b.0));
+                    a.0.max(b.0)
+                } else {
+                    a.0 + (yc - a.1) / (b.1 - a.1) * (b.0 - a.0)
+                };
+                xl = xl.min(x);
+                xr = xr.max(x);
+            }
+            self.run(xl, xr, yi, px)?;
+        }
+        Ok(())
+    }
+
+    /// Fill the pixels whose centres lie within `r` of `c` (backend coordinates).
+    fn fill_disc(&self, c: P, r: f64, px: ShapeStyle) -> DResult {
+        for yi in (c.1 - r - 0.5).ceil() as i32..=(c.1 + r - 0.5).floor() as i32 {
+            let dy = yi as f64 + 0.5 - c.1;
+            let h = (r * r - dy * dy).max(0.0).sqrt();
+            self.run(c.0 - h, c.0 + h, yi, px)?;
+        }
+        Ok(())
+    }
+
+    /// The pixels of row `y` whose centres lie in `[xl, xr]`.
+    fn run(&self, xl: f64, xr: f64, y: i32, px: ShapeStyle) -> DResult {
+        let (x0, x1) = ((xl - 0.5).ceil() as i32, (xr - 0.5).floor() as i32);
+        if x1 < x0 {
+            return Ok(());
+        }
+        self.root
+            .draw(&PathElement::new(vec![(x0, y), (x1, y)], px))
+            .map_err(Self::err)
     }
 
     /// Clip a polyline to the plot area, dash it, draw it.

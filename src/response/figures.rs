@@ -134,13 +134,7 @@ pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
                 .color(Color::SKY_BLUE)
                 .dashed(),
         )
-        .circle(
-            -1.0,
-            0.0,
-            1.0,
-            Style::new().color(Color::RED),
-            "|1+L| = 1 (noise enhancement inside)",
-        )
+        .circle(-1.0, 0.0, 1.0, Style::new().color(Color::RED), "|1+L| = 1")
         .marker(
             -1.0,
             0.0,
@@ -157,7 +151,12 @@ pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
     Figure::new(title)
         .size(1400, 700)
         .grid(1, 2)
-        .panel(panel(30.0, (-12.0, 12.0), (-12.0, 12.0), "|L| <= 30"))
+        .panel(panel(
+            30.0,
+            (-12.0, 12.0),
+            (-12.0, 12.0),
+            "|L| ≤ 30; noise is enhanced inside |1+L| = 1",
+        ))
         .panel(panel(
             5.0,
             (-2.5, 1.5),
