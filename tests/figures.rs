@@ -72,7 +72,7 @@ fn every_finite_range_gets_three_distinct_labelled_ticks() {
             centre - span * rng.next(),
             centre + span * rng.next() + 1e-300,
         );
-        if !(hi > lo) {
+        if hi <= lo || hi.is_nan() {
             continue;
         }
         let h = 150 + (rng.next() * 600.0) as u32;

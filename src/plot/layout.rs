@@ -4,7 +4,7 @@ use super::frame::Frame;
 use super::legend::{self, legend_box, legend_labels, OUTSIDE_GAP};
 use super::shapes;
 use super::text::{text_size, LABEL_PX, PANEL_TITLE_PX, TICK_LEN, TICK_PX, TITLE_PX};
-use super::ticks::{auto_range, labelled, ticks_for, MIN_LABELS};
+use super::ticks::{auto_range, labelled, linear_ticks_min, ticks_for, MIN_LABELS};
 use super::{Cell, Figure, Item, Legend, Panel, Scale, SeriesKind};
 use crate::{Error, Result};
 
@@ -477,6 +477,15 @@ fn finish(fig: &Figure, k: usize, base: &Frame, reserve: i32) -> Result<Frame> {
             break;
         }
         f.x_ticks = t;
+    }
+    if !x_labels_fit(&f) && p.x.scale == Scale::Linear && p.x.step.is_none() && !p.x.degrees {
+        // Labels too long for three ticks on this width (9-digit times on a narrow panel):
+        // two readable labels rather than three overlapping ones (the check reports it).
+        let t = linear_ticks_min(f.x_range, wpx, spacing, 2);
+        let before = std::mem::replace(&mut f.x_ticks, t);
+        if !x_labels_fit(&f) {
+            f.x_ticks = before;
+        }
     }
     f.y_ticks = ticks_for(&p.y, f.y_range, hpx, 50.0);
     let drawn = if p.legend == Legend::Auto {

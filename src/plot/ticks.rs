@@ -125,12 +125,17 @@ pub(crate) fn labelled(t: &[Tick]) -> usize {
 /// Ticks of a linear axis over `r` drawn `len` px long, about one per `spacing` px, and at
 /// least [`MIN_LABELS`] whatever the range (a finer 1-2-5 step if the first has fewer).
 pub(crate) fn linear_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
-    let mut step = auto_step(r, len, spacing);
+    linear_ticks_min(r, len, spacing, MIN_LABELS)
+}
+
+/// As [`linear_ticks`] with at least `min` labels (2 only for labels too long for three).
+pub(crate) fn linear_ticks_min(r: (f64, f64), len: f64, spacing: f64, min: usize) -> Vec<Tick> {
+    let mut step = auto_step(r, len, spacing, if min < MIN_LABELS { 1.0 } else { 2.0 });
     let mut t = linear_ticks_step(r, step);
     // Two intervals of the auto step can straddle fewer than three multiples (a range of
     // -0.65..0.65 with step 1 holds only 0): refine 1 -> 0.5 -> 0.2 -> 0.1 until enough.
     for _ in 0..12 {
-        if labelled(&t) >= MIN_LABELS {
+        if labelled(&t) >= min {
             break;
         }
         step = finer_step(step);
@@ -152,10 +157,10 @@ fn finer_step(s: f64) -> f64 {
     }
 }
 
-/// A 1-2-5 step giving about one tick per `spacing` px, at least two intervals.
-fn auto_step(r: (f64, f64), len: f64, spacing: f64) -> f64 {
+/// A 1-2-5 step giving about one tick per `spacing` px, at least `n_min` intervals.
+fn auto_step(r: (f64, f64), len: f64, spacing: f64, n_min: f64) -> f64 {
     let (lo, hi) = r;
-    let n = (len / spacing).max(2.0);
+    let n = (len / spacing).max(n_min);
     let raw = (hi - lo) / n;
     let mag = pow10(raw.log10().floor() as i32);
     let nrm = raw / mag;
