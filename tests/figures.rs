@@ -471,3 +471,31 @@ fn library_example_figures_pass_the_check() {
         );
     }
 }
+
+#[test]
+fn every_report_figure_passes_the_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = armlock::report::Options {
+        out: dir.path().join("report"),
+        quick: true,
+        ..Default::default()
+    };
+    let o = armlock::report::reproduce(&opts, &|_| {}).unwrap();
+    let figs: Vec<_> = o.page.figures().collect();
+    let stems: Vec<&str> = figs.iter().map(|f| f.stem.as_str()).collect();
+    for s in [
+        "bode",
+        "nyquist",
+        "doppler",
+        "pulling",
+        "asd",
+        "table2",
+        "lock-transient",
+    ] {
+        assert!(stems.contains(&s), "{s} missing from {stems:?}");
+    }
+    for f in &figs {
+        assert!(f.problems.is_empty(), "{}: {:?}", f.stem, f.problems);
+        assert!(!f.svg.contains("sqrt(Hz)"), "{}", f.stem);
+    }
+}

@@ -87,8 +87,7 @@ pub fn bode_figure(fr: &FreqResults) -> Result<Figure> {
         .series(Series::line("open loop |L|", &f, &l_db).color(Color::BLUE))
         .series(Series::line("closed loop |1/(1+L)|", &f, &cl_db).color(Color::VERMILLION))
         .hline(0.0, Style::new().dotted(), "")
-        .y_range(-80.0, 80.0)
-        .legend(Legend::TopLeft);
+        .y_range(-80.0, 80.0);
     if let Some(le) = econ_loop(&fr.design) {
         let fe = crate::response::grid::logspace(1e-4, 1e4, 100);
         let e_db: Vec<f64> = fe.iter().map(|&x| db(le.open_loop(x).norm())).collect();
@@ -98,18 +97,29 @@ pub fn bode_figure(fr: &FreqResults) -> Result<Figure> {
                 .dashed(),
         );
     }
-    if let Some(c) = m.lower_ugf {
-        top = top.marker(c.f, 0.0, Marker::Circle, Style::new(), "lower UGF");
+    let mut bottom = Panel::new(
+        Axis::log("Frequency [Hz]"),
+        Axis::degrees("Phase of L [deg]").range(-180.0, 180.0),
+    )
+    .series(Series::phase("arg L", &f, &ph).color(Color::BLUE))
+    .legend(Legend::Hidden);
+    // The UGFs on both panels: on |L| = 0 dB and on the phase curve.
+    for (c, shape, which) in [
+        (m.lower_ugf, Marker::Circle, "lower"),
+        (m.upper_ugf, Marker::Square, "upper"),
+    ] {
+        if let Some(c) = c {
+            let st = Style::new().color(Color::BLACK);
+            top = top.marker(
+                c.f,
+                0.0,
+                shape,
+                st,
+                format!("{which} UGF {} Hz", fmt_num(c.f)),
+            );
+            bottom = bottom.marker(c.f, c.arg_l_deg, shape, st, "");
+        }
     }
-    if let Some(c) = m.upper_ugf {
-        top = top.marker(c.f, 0.0, Marker::Square, Style::new(), "upper UGF");
-    }
-    let bottom = Panel::semilogx("Frequency [Hz]", "Phase of L [deg]")
-        .series(Series::line("arg L", &f, &ph).color(Color::BLUE))
-        .hline(180.0, Style::new().dotted(), "")
-        .hline(-180.0, Style::new().dotted(), "")
-        .y_range(-200.0, 200.0)
-        .legend(Legend::Hidden);
     let fig = plot::Figure::new("Open- and closed-loop response (paper Fig. 1)")
         .size(900, 700)
         .heights(&[2.0, 1.0])
@@ -169,7 +179,7 @@ pub fn nyquist_figure(fr: &FreqResults) -> Result<Figure> {
             0.0,
             1.0,
             Style::new().color(Color::GREY).dashed(),
-            "|1+L| = 1 (noise enhancement inside)",
+            "|1+L| = 1",
         )
         .circle(
             -1.0,
@@ -178,13 +188,16 @@ pub fn nyquist_figure(fr: &FreqResults) -> Result<Figure> {
             Style::new().color(Color::RED),
             format!("modulus margin |1+L| = {}", fmt_num(mm)),
         )
-        .marker(-1.0, 0.0, Marker::Cross, Style::new(), "-1")
-        .legend(Legend::TopRight)
+        .marker(-1.0, 0.0, Marker::Cross, Style::new(), "−1")
     };
     let fig = plot::Figure::new("Nyquist plot (paper Fig. 2)")
         .size(1000, 520)
         .grid(1, 2)
-        .panel(build(10.0, 0.0, "locus for |L| < 20"))
+        .panel(build(
+            10.0,
+            0.0,
+            "|L| < 20; noise is enhanced inside |1+L| = 1",
+        ))
         .panel(build(1.3, -0.6, "zoom: the circles around -1").legend(Legend::Hidden));
     super::figure(
         "nyquist",

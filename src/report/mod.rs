@@ -19,9 +19,9 @@ pub mod runs;
 pub mod sim_figures;
 
 use crate::design::Design;
-use crate::link::doppler::{summarize, ChainConfig, ChainOutput};
+use crate::link::doppler::{doppler_asd, summarize, ChainConfig, ChainOutput};
 use crate::link::readers::ReadOptions;
-use crate::plot::{Color, Legend, Panel, Series, Style};
+use crate::plot::{Color, Panel, Series, Style};
 use crate::spectral::{welch, Detrend, WelchConfig};
 use crate::{Error, Result};
 use page::{Claim, Page, Section, Table, Verdict};
@@ -84,13 +84,14 @@ pub fn fmt_num(x: f64) -> String {
     }
 }
 
-/// A page figure from a plot: its SVG text and its PNG bytes.
+/// A page figure from a plot: its SVG text, its PNG bytes and what the figure check found.
 pub fn figure(stem: &str, caption: String, fig: &crate::plot::Figure) -> Result<page::Figure> {
     Ok(page::Figure {
         stem: stem.into(),
         caption,
         svg: fig.to_svg_string()?,
         png: fig.to_png_bytes()?,
+        problems: fig.check()?.iter().map(|p| p.to_string()).collect(),
     })
 }
 
@@ -131,36 +132,34 @@ fn doppler_section(
     let d = &c.series;
     let sm = summarize(d, c.data.report.median_step_s);
     let fs = 1.0 / d.dt;
-    let cfg = WelchConfig {
-        nperseg: Some(1 << 16),
-        detrend: Detrend::Linear,
-        ..WelchConfig::default()
-    };
-    let before = welch(&c.doppler_raw_hz, fs, &cfg)?;
-    let after = welch(&d.one_way_hz, fs, &cfg)?;
+    // The prewhitened estimate of `armlock doppler`: a plain Hann Welch leaks the orbital
+    // line (tens of MHz at 0.2 mHz) through its sidelobes onto every bin above ~0.3 Hz,
+    // which hides the low-pass under a common leakage floor.
+    let nperseg = 1 << 16;
+    let (fb, before) = doppler_asd(&c.doppler_raw_hz, d.dt, Some(nperseg))?;
+    let (fa, after) = doppler_asd(&d.one_way_hz, d.dt, Some(nperseg))?;
     let fig = crate::plot::Figure::new("One-way Doppler from GRACE ranging (paper Fig. 3)")
         .size(900, 560)
         .panel(
             Panel::loglog("Frequency [Hz]", "One-way Doppler ASD [Hz/√Hz]")
                 .series(
-                    Series::line(
-                        "after the 128-tap low-pass",
-                        &after.f[1..],
-                        &after.asd()[1..],
-                    )
-                    .color(Color::BLUE),
-                )
-                .series(
-                    Series::line("before the low-pass", &before.f[1..], &before.asd()[1..])
+                    Series::line("before the low-pass", &fb, &before)
                         .color(Color::VERMILLION)
                         .dashed(),
                 )
+                .series(
+                    Series::line(
+                        format!("after the {}-tap low-pass", c.fir.taps.len()),
+                        &fa,
+                        &after,
+                    )
+                    .color(Color::BLUE),
+                )
                 .vline(
                     c.config.fir_cutoff_hz,
-                    Style::new().dashed(),
-                    format!("-6 dB point {} Hz", fmt_num(c.config.fir_cutoff_hz)),
-                )
-                .legend(Legend::BottomLeft),
+                    Style::new().dotted(),
+                    format!("−6 dB point {} Hz", fmt_num(c.config.fir_cutoff_hz)),
+                ),
         );
     s.text(format!(
         "{}: {} s at {} Hz; round-trip Doppler peak-to-peak {} MHz, RMS {} MHz, dominant period {} s (amplitude {} MHz).",
@@ -175,8 +174,8 @@ fn doppler_section(
     s.figure(figure(
         "doppler",
         format!(
-            "ASD of the one-way Doppler before and after the low-pass (Welch, Hann, {} samples per segment at {} Hz). The shipped day is sampled every 10 s and brought to 10 Hz by a cubic spline, so above 0.05 Hz it holds little beyond the spline's own images; the low-pass acts above its -6 dB point.",
-            1 << 16,
+            "ASD of the one-way Doppler before and after the low-pass (Welch, Hann, {} samples per segment at {} Hz, prewhitened above 1 mHz by the first difference as in `armlock doppler`, so the orbital line does not leak over the band). The shipped day is sampled every 10 s and brought to 10 Hz by a cubic spline, so above 0.05 Hz it holds little beyond the spline's own images; the low-pass acts above its -6 dB point.",
+            nperseg,
             fmt_num(fs)
         ),
         &fig,

@@ -61,6 +61,9 @@ pub struct Figure {
     pub svg: String,
     /// The same figure as PNG (empty if not rendered).
     pub png: Vec<u8>,
+    /// What [`crate::plot::Figure::check`] found (a legend over data, an axis with fewer
+    /// than three labelled ticks); empty for a good figure.
+    pub problems: Vec<String>,
 }
 
 /// A table with a header row.
@@ -314,6 +317,7 @@ mod tests {
             caption: "cap".into(),
             svg: "<?xml version=\"1.0\"?>\n<svg width=\"1\"></svg>".into(),
             png: Vec::new(),
+            problems: Vec::new(),
         });
         let p = Page {
             title: "T".into(),

@@ -33,6 +33,13 @@ pub fn asd_figure(
             Series::line("locked, economized (sim)", &sp.econ_f, &sp.econ_locked)
                 .color(Color::SKY_BLUE),
         )
+        // The budget total equals the gain limit wherever the master laser dominates:
+        // drawn first, wide and light, so the dashed gain limit on top leaves it visible.
+        .series(
+            Series::line("budget total", &fb, &b.total)
+                .color(Color::rgb(150, 215, 190))
+                .width(6),
+        )
         .series(
             Series::line("gain limit |1/(1+L)| ASD_free", &fb, &b.master_laser)
                 .color(Color::BLACK)
@@ -47,11 +54,6 @@ pub fn asd_figure(
             Series::line("shot noise (both)", &fb, &shot)
                 .color(Color::PURPLE)
                 .dotted(),
-        )
-        .series(
-            Series::line("budget total", &fb, &b.total)
-                .color(Color::GREEN)
-                .dotted(),
         );
     if has_dop {
         p = p.series(
@@ -60,11 +62,9 @@ pub fn asd_figure(
                 .dashed(),
         );
     }
-    p = p
-        .hline(100.0, Style::new().color(Color::LIGHT_GREY), "100 Hz/√Hz")
-        .legend(Legend::BottomLeft);
+    p = p.hline(100.0, Style::new().color(Color::LIGHT_GREY), "100 Hz/√Hz");
     let fig = plot::Figure::new("Laser frequency noise (paper Fig. 5)")
-        .size(900, 650)
+        .size(1100, 650)
         .panel(p);
     super::figure(
         "asd",
@@ -96,19 +96,30 @@ pub fn pulling_figure(s: &SimResults) -> Result<Figure> {
     let d = mhz(r.channel("doppler").unwrap_or(&[]));
     let top = Panel::linear("Time [s]", "Master laser [MHz]")
         .series(Series::line("free-running", &t, &f).color(Color::GREY))
-        .series(Series::line("arm-locked", &t, &m).color(Color::BLUE))
-        .legend(Legend::TopRight);
-    let bottom = Panel::linear("Time [s]", "Round-trip Doppler [MHz]")
+        .series(Series::line("arm-locked", &t, &m).color(Color::BLUE));
+    // The paper's zoom on the lock transient: the first tenth of the run (at least the
+    // first 300 s).
+    let t_end = t.first().copied().unwrap_or(0.0) + (0.1 * r.simulated_s()).max(300.0);
+    let nz = t.partition_point(|&x| x <= t_end);
+    let zoom = Panel::linear("Time [s]", "Master laser [MHz]")
+        .title("zoom: the lock transient")
+        .series(Series::line("free-running", &t[..nz], &f[..nz.min(f.len())]).color(Color::GREY))
+        .series(Series::line("arm-locked", &t[..nz], &m[..nz.min(m.len())]).color(Color::BLUE))
+        .legend(Legend::Hidden);
+    // One trace, named by its axis: no legend, so the panel keeps the full width.
+    let bottom = Panel::linear("Time [s]", "Round-trip Doppler 2D(t) [MHz]")
         .series(Series::line("round-trip Doppler 2D(t)", &t, &d).color(Color::ORANGE))
-        .legend(Legend::TopRight);
+        .legend(Legend::Hidden);
     let fig = plot::Figure::new(format!(
         "Doppler pulling, economized model, {} s (paper Fig. 4)",
         fmt_num(r.simulated_s())
     ))
-    .size(900, 650)
+    .size(1100, 750)
+    .grid(2, 3)
     .heights(&[2.0, 1.0])
-    .panel(top)
-    .panel(bottom);
+    .panel_at(top, 0, 0, 1, 2)
+    .panel_at(zoom, 0, 2, 1, 1)
+    .panel_at(bottom, 1, 0, 1, 2);
     super::figure(
         "pulling",
         format!(
@@ -163,13 +174,11 @@ pub fn table2_figure(s: &SimResults, fr: &FreqResults, g: &Growth) -> Result<Fig
             );
         }
     }
-    p = p
-        .hline(
-            r_guard(fr),
-            Style::new().color(Color::RED).dotted(),
-            "guard rail",
-        )
-        .legend(Legend::BottomRight);
+    p = p.hline(
+        r_guard(fr),
+        Style::new().color(Color::RED).dotted(),
+        "guard rail",
+    );
     let fig = plot::Figure::new("The literal Table II design is unstable")
         .size(900, 520)
         .panel(p);
@@ -199,9 +208,8 @@ pub fn lock_figure(s: &SimResults) -> Result<Figure> {
         "Lock time within the Doppler data [s]",
         "Lock transient [MHz]",
     )
-    .series(Series::points("economized runs", &t, &v).color(Color::BLUE))
     .series(Series::line("", &t, &v).color(Color::BLUE))
-    .legend(Legend::TopRight);
+    .series(Series::points("economized runs", &t, &v).color(Color::BLUE));
     let fig = plot::Figure::new("Lock transient against the time of lock")
         .size(900, 450)
         .panel(p);
