@@ -7,7 +7,7 @@ use super::runs::*;
 use crate::link::DopplerSeries;
 use crate::response::pulling::pulling_from_series;
 use crate::sim::sink::Outcome;
-use crate::spectral::{welch, Detrend, Spectrum, WelchConfig};
+use crate::spectral::{welch, Detrend, Spectrum, WelchConfig, Window};
 use crate::Result;
 
 /// The lock transient of a run: the largest excursion of the master laser from its
@@ -53,10 +53,16 @@ pub fn measured_period(x: &[f64], dt: f64) -> Option<f64> {
 /// random walk put their power near DC, and without pre-whitening the window's sidelobes
 /// leak it into the bins near 1 Hz.
 pub(super) fn asd(x: &[f64], fs: f64, nperseg: usize) -> Result<Spectrum> {
+    asd_window(x, fs, nperseg, Window::Hann)
+}
+
+/// [`asd`] with another window.
+pub(super) fn asd_window(x: &[f64], fs: f64, nperseg: usize, window: Window) -> Result<Spectrum> {
     let d2: Vec<f64> = x.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
     let cfg = WelchConfig {
         nperseg: Some(nperseg.min(d2.len()).max(16)),
         detrend: Detrend::Linear,
+        window,
         ..WelchConfig::default()
     };
     let mut sp = welch(&d2, fs, &cfg)?;
@@ -122,15 +128,24 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
     let lf = after(fast, "master", skip_f);
     let ff = after(fast, "master_free", skip_f);
     let seg_fast = pow2_below(lf.len() / 4);
-    let b_l = asd(&lf, fast.saved_rate_hz, seg_fast)?;
-    let b_f = asd(&ff, fast.saved_rate_hz, seg_fast)?;
-    // Stitch where the fast run has at least 8 bins of resolution (its lowest bins still hold
-    // the lock transient's leakage), at or above 1 Hz, and below
-    // the slow run's decimator passband edge (0.4 of its saved rate, flat there within
-    // 0.01 dB; above it the anti-alias filter rolls off). A short (quick) fast run may
-    // then leave a gap between the two.
+    // The fast run is 10 s long and still holds the tail of its lock transient (tens of MHz
+    // decaying over seconds): its lowest bins carry ~1e5 times the power of the bins near
+    // 5 Hz, so a window needs sidelobes below about -110 dB six bins out for a bias under
+    // 10 %. Hann (-31 dB, falling 18 dB/octave: about -67 dB there) biased the fast run up
+    // to 2.2x at 6.1 Hz (bin 8) and 7x at 4.6 Hz, which made the spike at the old seam
+    // (6.1 Hz, after a straight line across the gap from the slow run's 4 Hz). A Kaiser
+    // window with beta = 16 (sidelobe floor beta / 0.1102 + 8.7 = 154 dB, main lobe +-5.2
+    // bins) puts bins 6 on (4.6 Hz up) on the slow run's level: 34, 34, 32, 31 against
+    // 30-37 Hz/rtHz at 3-4 Hz.
+    const FAST_WINDOW: Window = Window::Kaiser(16.0);
+    let b_l = asd_window(&lf, fast.saved_rate_hz, seg_fast, FAST_WINDOW)?;
+    let b_f = asd_window(&ff, fast.saved_rate_hz, seg_fast, FAST_WINDOW)?;
+    // Stitch where the fast run is 6 bins above DC (past the Kaiser main lobe), at or above
+    // 1 Hz, and below the slow run's decimator passband edge (0.4 of its saved rate, flat
+    // there within 0.01 dB; above it the anti-alias filter rolls off). A short (quick) fast
+    // run may then leave a gap between the two (the figure breaks its lines there).
     let res_fast = fast.saved_rate_hz / seg_fast as f64;
-    let stitch = (8.0 * res_fast).max(1.0);
+    let stitch = (6.0 * res_fast).max(1.0);
     let slow_top = stitch.min(0.4 * slow.saved_rate_hz);
     let mut f = Vec::new();
     let mut locked = Vec::new();
@@ -168,7 +183,7 @@ pub fn spectra(s: &SimResults) -> Result<Spectra> {
         econ_f: c.f[1..econ_n].to_vec(),
         econ_locked: c.psd[1..econ_n].iter().map(|p| p.sqrt()).collect(),
         settings: format!(
-            "Welch, Hann, 50 % overlap, second-difference pre-whitening, linear detrend; slow series decimated by the anti-alias filter of `armlock simulate` (flat to 0.4 of the saved rate), so no response is divided out; first 20 % of each run skipped (longer than the decimator start-up of {} s); {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz, shown up to 0.4 of that rate",
+            "Welch, 50 % overlap, second-difference pre-whitening, linear detrend, Hann window (Kaiser, beta 16, for the short fast run, whose lock-transient tail leaks through Hann's sidelobes into its lowest bins); slow series decimated by the anti-alias filter of `armlock simulate` (flat to 0.4 of the saved rate), so no response is divided out; first 20 % of each run skipped (longer than the decimator start-up of {} s); {} s run at {} Hz with {}-sample segments below {} Hz, {} s run at {} Hz with {}-sample segments above; economized run: {}-sample segments at {} Hz, shown up to 0.4 of that rate",
             fmt_num(slow.valid_from_s()),
             fmt_num(slow.simulated_s()),
             fmt_num(slow.saved_rate_hz),

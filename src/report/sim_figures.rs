@@ -26,9 +26,21 @@ pub fn asd_figure(
         .zip(&b.repeater_shot)
         .map(|(a, c)| a.hypot(*c))
         .collect();
+    // Where the two hifi runs leave a gap (a short fast run: its first usable bin is far
+    // above the slow run's last), the lines break there instead of bridging it.
+    let j = sp.f.partition_point(|&f| f < sp.stitch_hz);
+    let gap = j > 0 && j + 1 < sp.f.len() && sp.f[j] - sp.f[j - 1] > 1.5 * (sp.f[j + 1] - sp.f[j]);
+    let broken = |v: &[f64]| -> Vec<f64> {
+        let mut out = v.to_vec();
+        if gap {
+            out.insert(j, f64::NAN);
+        }
+        out
+    };
+    let (hf, free, locked) = (broken(&sp.f), broken(&sp.free), broken(&sp.locked));
     let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/√Hz]")
-        .series(Series::line("free-running (sim)", &sp.f, &sp.free).color(Color::GREY))
-        .series(Series::line("locked, high-fidelity (sim)", &sp.f, &sp.locked).color(Color::BLUE))
+        .series(Series::line("free-running (sim)", &hf, &free).color(Color::GREY))
+        .series(Series::line("locked, high-fidelity (sim)", &hf, &locked).color(Color::BLUE))
         .series(
             Series::line("locked, economized (sim)", &sp.econ_f, &sp.econ_locked)
                 .color(Color::SKY_BLUE),

@@ -10,7 +10,11 @@ use crate::{Error, Result};
 pub struct StitchConfig {
     /// A trace's band starts at this many times its lowest resolved frequency (its first
     /// non-zero frequency; default 4: the lowest bins carry few averages and the
-    /// detrending's and the window's bias).
+    /// detrending's and the window's bias). Four bins suffice only where the window's
+    /// sidelobes there lie below the power near DC: a short run that still holds a large
+    /// drift (a lock transient) leaks through Hann's sidelobes (about -67 dB six bins out)
+    /// into its lowest ten bins, the spike the report's Figure 5 had at its seam; estimate
+    /// such a trace with a deep-floor window (Kaiser, beta 16: -154 dB) or raise this.
     pub low_factor: f64,
     /// A trace's band ends at this fraction of its Nyquist frequency (default 0.8: above,
     /// anti-aliasing and decimation filters shape the spectrum).
