@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use armlock::plot::{Figure, Legend, Panel, Series, Style};
+use armlock::plot::{Figure, Panel, Series, Style};
 use armlock::sim::output::{read_npy, Npz};
 use armlock::spectral::{
     lpsd, stitch, Detrend, LpsdConfig, Method, Scaling, Spectrum, StitchConfig, WelchConfig,
@@ -70,6 +70,20 @@ struct Trace {
     name: String,
     x: Vec<f64>,
     fs: f64,
+    /// For the figure: the legend label (the channel name) and what the run's manifest says.
+    fig: FigMeta,
+}
+
+/// What the figure needs to know about a trace beyond its samples.
+#[derive(Clone, Debug, Default)]
+struct FigMeta {
+    /// Channel name (`None` for single-series files): the legend label.
+    channel: Option<String>,
+    /// The channel's unit from `manifest.json` (e.g. `Hz`).
+    unit: Option<String>,
+    /// Upper edge of the trustworthy band (Hz): `0.4 fs` for a decimated run (the
+    /// decimator's passband edge; above it its stopband, not the signal, shapes the ASD).
+    f_max: Option<f64>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -150,6 +164,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             name: "stitched".into(),
             x: vec![],
             fs: spectra.last().map(|s| s.fs).unwrap_or(0.0),
+            fig: FigMeta {
+                channel: Some("stitched".into()),
+                ..FigMeta::default()
+            },
         });
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
@@ -256,15 +274,21 @@ fn read_traces(file: &Path, channels: &[String], rate: Option<f64>) -> Result<Ve
         _ => vec![(None, read_text(file)?)],
     };
     let fs = sample_rate(file, rate)?;
+    let meta = manifest_meta(file);
     Ok(series
         .into_iter()
         .map(|(c, x)| Trace {
-            name: match c {
+            name: match &c {
                 Some(c) => format!("{fname}:{c}"),
                 None => fname.clone(),
             },
             x,
             fs,
+            fig: FigMeta {
+                unit: c.as_ref().and_then(|c| meta.0.get(c).cloned()),
+                channel: c,
+                f_max: meta.1,
+            },
         })
         .collect())
 }
@@ -435,18 +459,68 @@ fn write_json(
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
 }
 
+/// Channel units and the decimator's passband edge from the `manifest.json` next to `file`
+/// (empty if there is none or it says nothing; the rate itself is read by [`sample_rate`]).
+fn manifest_meta(file: &Path) -> (std::collections::HashMap<String, String>, Option<f64>) {
+    let path = file
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join("manifest.json");
+    let Some(v) = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+    else {
+        return Default::default();
+    };
+    let units = v["channels"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|c| Some((c["name"].as_str()?.into(), c["unit"].as_str()?.into())))
+                .collect()
+        })
+        .unwrap_or_default();
+    // Decimated (saved below the simulation rate): flat to 0.4 of the saved rate.
+    let f_max = match (v["sample_rate_hz"].as_f64(), v["save_rate_hz"].as_f64()) {
+        (Some(sim), Some(save)) if save < sim => Some(0.4 * save),
+        _ => None,
+    };
+    (units, f_max)
+}
+
 fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum], seams: &[f64]) -> anyhow::Result<()> {
-    let mut panel = Panel::loglog("Frequency [Hz]", format!("ASD [{}/√Hz]", args.unit));
-    if traces.len() > 4 {
-        panel = panel.legend(Legend::Outside);
-    }
+    // The unit: `--unit` if given, else the manifest's when all traces agree.
+    let units: std::collections::BTreeSet<&str> = traces
+        .iter()
+        .filter_map(|t| t.fig.unit.as_deref())
+        .collect();
+    let unit = if args.unit != "unit" || units.len() != 1 {
+        args.unit.as_str()
+    } else {
+        units.first().copied().unwrap_or("unit")
+    };
+    let mut panel = Panel::loglog("Frequency [Hz]", format!("ASD [{unit}/√Hz]"));
+    // Legend: channel names, with the file's name only when several files are drawn.
+    let several_files = args.files.len() > 1;
     for (t, s) in traces.iter().zip(spectra) {
-        // DC (Welch's first bin) cannot be drawn on a log axis.
+        // DC (Welch's first bin) cannot be drawn on a log axis, and a decimated run's
+        // spectrum above its passband edge is the decimator's stopband.
         let k0 = s.f.iter().position(|&f| f > 0.0).unwrap_or(0);
-        let mut ser = Series::line(&t.name, &s.f[k0..], &s.asd()[k0..]);
+        let k1 = t
+            .fig
+            .f_max
+            .map_or(s.f.len(), |fm| s.f.partition_point(|&f| f <= fm))
+            .max(k0 + 1)
+            .min(s.f.len());
+        let label = match (&t.fig.channel, several_files) {
+            (Some(c), false) => c.clone(),
+            _ => t.name.clone(),
+        };
+        let asd = s.asd();
+        let mut ser = Series::line(label, &s.f[k0..k1], &asd[k0..k1]);
         if args.band {
             let (lo, hi) = s.asd_band(1.0);
-            ser = ser.with_band(&lo[k0..], &hi[k0..]);
+            ser = ser.with_band(&lo[k0..k1], &hi[k0..k1]);
         }
         panel = panel.series(ser);
     }
