@@ -26,7 +26,7 @@ fn jw(f: f64) -> Complex64 {
 
 fn lisa_design() -> Design {
     Design::from_toml_str(
-        include_str!("../designs/lisa-mdal.toml"),
+        include_str!("../../designs/lisa-mdal.toml"),
         "designs/lisa-mdal.toml",
     )
     .unwrap()

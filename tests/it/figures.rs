@@ -3,7 +3,7 @@
 //! strokes are equally wide at every angle; and the automated check, run over every figure
 //! the library makes, finds nothing.
 
-mod plot_common;
+use crate::common::plot::polylines;
 
 use armlock::design::Design;
 use armlock::lti::Lti;
@@ -185,7 +185,7 @@ fn phase_series_do_not_draw_the_wraps() {
     );
     let fr = &fig.frames().unwrap()[0];
     let svg = fig.to_svg_string().unwrap();
-    let lines = plot_common::polylines(&svg, Color::VERMILLION);
+    let lines = polylines(&svg, Color::VERMILLION);
     // 20 Hz / (1/0.3 s) = 6 wraps: 7 pieces.
     assert_eq!(lines.len(), 7);
     let h = (fr.bottom - fr.top) as f64;
