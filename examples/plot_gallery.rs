@@ -87,6 +87,17 @@ fn main() -> armlock::Result<()> {
             .vline(1.0 / tau, Style::new().dotted(), "1/τ"),
     );
     asd.save(&dir, "asd")?;
+    // Rendering cost of a typical figure (SVG, and the 4x supersampled PNG).
+    let t0 = std::time::Instant::now();
+    let n_svg = asd.to_svg_string()?.len();
+    let t1 = std::time::Instant::now();
+    let n_png = asd.to_png_bytes()?.len();
+    let t2 = std::time::Instant::now();
+    println!(
+        "ASD figure: SVG {n_svg} bytes in {:.1} ms, PNG {n_png} bytes in {:.1} ms",
+        (t1 - t0).as_secs_f64() * 1e3,
+        (t2 - t1).as_secs_f64() * 1e3
+    );
 
     // 4. Noise budget: many traces, legend outside.
     // Many traces: no corner is free, the legend goes outside by itself.

@@ -12,6 +12,12 @@
 //! - Line series longer than 4x the plot width are min/max-decimated per pixel column
 //!   ([`decimate_minmax`]), which keeps the drawn envelope and keeps SVGs small.
 //! - Colours come from the Okabe-Ito colour-blind-safe [`PALETTE`] unless given.
+//! - Legends go where they cover no drawn data ([`Legend::Auto`], the default): the first
+//!   free inside corner, else outside right of the plot area.
+//! - Every axis gets at least three labelled ticks; [`Axis::degrees`] ticks at multiples
+//!   of 90 deg (45 on small ranges) and [`Series::phase`] breaks wrapped phase at its wraps.
+//! - [`Figure::check`] (or [`check`] on [`Figure::geometry`]) reports a legend over data
+//!   and axes with fewer than three labelled ticks, for tests over every figure.
 //!
 //! # Example
 //! ```
