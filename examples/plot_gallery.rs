@@ -33,12 +33,9 @@ fn main() -> armlock::Result<()> {
                 .hline(1.0, Style::new().dashed().color(Color::GREY), "unity"),
         )
         .panel(
-            Panel::new(
-                Axis::log("Frequency [Hz]"),
-                Axis::linear("Phase [deg]").step(90.0),
-            )
-            .series(Series::line("arg L", &f, &ph))
-            .legend(Legend::Hidden),
+            Panel::new(Axis::log("Frequency [Hz]"), Axis::degrees("Phase [deg]"))
+                .series(Series::phase("arg L", &f, &ph))
+                .legend(Legend::Hidden),
         );
     bode.save(&dir, "bode")?;
 
@@ -67,7 +64,7 @@ fn main() -> armlock::Result<()> {
         .size(1200, 600)
         .grid(1, 2)
         .panel(nyq("full", 3.0))
-        .panel(nyq("zoom", 0.3).legend(Legend::BottomLeft));
+        .panel(nyq("zoom", 0.3).legend(Legend::Hidden));
     nyquist.save(&dir, "nyquist")?;
 
     // 3. ASD with traces and a band.
@@ -90,9 +87,21 @@ fn main() -> armlock::Result<()> {
             .vline(1.0 / tau, Style::new().dotted(), "1/τ"),
     );
     asd.save(&dir, "asd")?;
+    // Rendering cost of a typical figure (SVG, and the 4x supersampled PNG).
+    let t0 = std::time::Instant::now();
+    let n_svg = asd.to_svg_string()?.len();
+    let t1 = std::time::Instant::now();
+    let n_png = asd.to_png_bytes()?.len();
+    let t2 = std::time::Instant::now();
+    println!(
+        "ASD figure: SVG {n_svg} bytes in {:.1} ms, PNG {n_png} bytes in {:.1} ms",
+        (t1 - t0).as_secs_f64() * 1e3,
+        (t2 - t1).as_secs_f64() * 1e3
+    );
 
     // 4. Noise budget: many traces, legend outside.
-    let mut nb = Panel::loglog("Frequency [Hz]", "ASD [Hz/√Hz]").legend(Legend::Outside);
+    // Many traces: no corner is free, the legend goes outside by itself.
+    let mut nb = Panel::loglog("Frequency [Hz]", "ASD [Hz/√Hz]");
     let names = [
         "laser",
         "clock",
@@ -141,6 +150,21 @@ fn main() -> armlock::Result<()> {
             &r[..2000],
         )));
     ts.save(&dir, "timeseries")?;
+
+    // 6. Measurements joined by a line, segments at every angle (all drawn equally wide).
+    let lt: Vec<f64> = (0..12).map(|i| i as f64 * 470.0).collect();
+    let lv: Vec<f64> = [
+        169.0, 152.0, 133.0, 79.0, 45.0, 181.0, 275.0, 252.0, 131.0, 40.0, 142.0, 179.0,
+    ]
+    .to_vec();
+    Figure::new("Lock transient")
+        .size(900, 450)
+        .panel(
+            Panel::linear("Lock time [s]", "Transient [MHz]")
+                .series(Series::line("", &lt, &lv).color(Color::BLUE))
+                .series(Series::points("runs", &lt, &lv).color(Color::BLUE)),
+        )
+        .save(&dir, "lines")?;
     let svg = ts.to_svg_string()?;
     println!("time series SVG of {n} points: {} bytes", svg.len());
     println!("wrote figures to {dir}");

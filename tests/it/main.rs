@@ -12,6 +12,7 @@ mod design_expr;
 mod design_presets;
 mod doppler_chain;
 mod doppler_cli;
+mod figures;
 mod filter_decimate;
 mod filter_discretise;
 mod lisa_core;
