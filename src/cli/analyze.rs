@@ -12,6 +12,9 @@ pub struct Args {
     /// Design: a preset name (`grace-fo`, `table2`) or a design file (TOML).
     #[arg(long, default_value = "grace-fo")]
     pub design: String,
+    /// Override a design key, validated like the file (repeatable): `--set stages.G0.k=6`.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg)]
+    pub set: Vec<(String, String)>,
     /// Output directory (created if missing).
     #[arg(long, default_value = "armlock-analyze")]
     pub out: PathBuf,
@@ -62,7 +65,7 @@ fn settings(args: &Args) -> Result<MarginSettings, Error> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let req = AnalyzeRequest {
         design: args.design.as_str().into(),
-        overrides: Vec::new(),
+        overrides: args.set.clone(),
         doppler: if args.no_doppler {
             DopplerSource::None
         } else {

@@ -33,6 +33,11 @@ enum Command {
     Asd(asd::Args),
 }
 
+/// `--set KEY=VALUE` as a `(key, value)` pair (the value is read later, as TOML).
+pub(crate) fn set_arg(s: &str) -> Result<(String, String), String> {
+    armlock::design::parse_assignment(s).map_err(|e| e.to_string())
+}
+
 /// Runs the command line and returns the process exit code
 /// (0 success, 1 a run that failed, 2 bad input).
 pub fn main() -> i32 {

@@ -16,6 +16,9 @@ pub struct Args {
     /// The design under study: a preset name or a design file.
     #[arg(long, default_value = "grace-fo")]
     pub design: String,
+    /// Override a design key, validated like the file (repeatable): `--set stages.G0.k=6`.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg)]
+    pub set: Vec<(String, String)>,
 }
 
 /// Runs the reproduction.
@@ -24,6 +27,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out: args.out,
         quick: args.quick,
         design: args.design,
+        overrides: args.set,
     };
     let t0 = Instant::now();
     let tty = std::io::stderr().is_terminal();

@@ -69,6 +69,9 @@ pub struct Args {
     /// Design file or preset name.
     #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo")]
     pub design: String,
+    /// Override a design key, validated like the file (repeatable): `--set stages.G0.k=6`.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg)]
+    pub set: Vec<(String, String)>,
     /// Ranging data for the Doppler input (any format `armlock doppler` reads)
     /// [default: the shipped day].
     #[arg(long, value_name = "FILE", conflicts_with = "no_doppler")]
@@ -142,7 +145,7 @@ fn install_ctrlc() {
 fn request(args: &Args) -> SimulateRequest {
     SimulateRequest {
         design: args.design.as_str().into(),
-        overrides: Vec::new(),
+        overrides: args.set.clone(),
         model: match args.model {
             ModelArg::Hifi => Model::Hifi,
             ModelArg::Econ => Model::Econ,

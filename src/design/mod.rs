@@ -31,9 +31,11 @@
 //! Right-half-plane roots (negative frequencies) are not supported.
 
 mod expr;
+pub mod overrides;
 mod schema;
 
 pub use expr::{is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_POWER};
+pub use overrides::{parse_assignment, Override};
 
 use crate::lti::Lti;
 pub use crate::noise::PowerLaw;
@@ -391,8 +393,11 @@ pub struct Design {
     pub sim: SimSettings,
     /// Where the design came from (file path, or `designs/NAME.toml` for a preset).
     pub origin: String,
-    /// The TOML text it was read from.
+    /// The TOML text it was read from (after [`Design::with_overrides`]: the edited text).
     pub source_text: String,
+    /// The `--set KEY=VALUE` overrides applied to the file, in order (empty for a file as
+    /// written).
+    pub overrides: Vec<Override>,
 }
 
 impl Default for Design {
@@ -425,7 +430,11 @@ impl Design {
             return Ok(d);
         }
         match std::fs::read_to_string(spec) {
-            Ok(text) => Design::from_toml_str(&text, spec),
+            Ok(text) => {
+                let d = Design::from_toml_str(&text, spec)?;
+                overrides::warn_if_shadowing_preset(&d);
+                Ok(d)
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::input(
                 spec,
                 format!(

@@ -231,6 +231,7 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
         sim,
         origin: origin.to_string(),
         source_text: text.to_string(),
+        overrides: Vec::new(),
     })
 }
 

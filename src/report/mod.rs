@@ -33,6 +33,8 @@ pub struct Options {
     pub quick: bool,
     /// The design under study (`grace-fo` by default): a preset name or a file.
     pub design: String,
+    /// `--set KEY=VALUE` overrides of the design ([`Design::with_overrides`]).
+    pub overrides: Vec<(String, String)>,
 }
 
 impl Default for Options {
@@ -41,6 +43,7 @@ impl Default for Options {
             out: PathBuf::from("armlock-report"),
             quick: false,
             design: "grace-fo".into(),
+            overrides: Vec::new(),
         }
     }
 }
@@ -212,7 +215,7 @@ fn to_value<T: serde::Serialize>(x: &T) -> Result<Value> {
 /// line per finished step.
 pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Outcome> {
     let t0 = Instant::now();
-    let design = Design::load(&opts.design)?;
+    let design = Design::load(&opts.design)?.with_overrides(&opts.overrides)?;
     let plan = sims::RunPlan::new(opts.quick);
     let chain = shipped_chain()?;
     let dop = Some(chain.series.clone());
@@ -233,6 +236,10 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
     let mut summary = serde_json::Map::new();
     summary.insert("armlock_version".into(), json!(env!("CARGO_PKG_VERSION")));
     summary.insert("design".into(), json!(design.name));
+    if !design.overrides.is_empty() {
+        summary.insert("overrides".into(), json!(design.overrides));
+        summary.insert("design_toml".into(), json!(design.source_text));
+    }
     summary.insert("quick".into(), json!(opts.quick));
     summary.insert("with_doppler".into(), json!(dop.is_some()));
     summary.insert(

@@ -79,6 +79,12 @@ pub struct DesignAnalysis {
     pub design: String,
     /// Where it came from (preset path or file).
     pub origin: String,
+    /// The `--set` overrides applied to the design file (absent when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<(String, String)>,
+    /// The design's TOML text after the overrides (absent when there are none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_toml: Option<String>,
     /// Round-trip delay (s).
     pub tau_s: f64,
     /// The delayed (high-fidelity) loop `G_m (1 - exp(-s tau))`.
@@ -295,6 +301,8 @@ pub fn analyze_system(sys: &System, settings: &MarginSettings) -> DesignAnalysis
     DesignAnalysis {
         design: d.name.clone(),
         origin: d.origin.clone(),
+        overrides: d.overrides.clone(),
+        design_toml: (!d.overrides.is_empty()).then(|| d.source_text.clone()),
         tau_s: sys.arm().round_trip_s,
         delayed,
         econ,

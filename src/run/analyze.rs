@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub struct AnalyzeRequest {
     /// The design.
     pub design: DesignSource,
-    /// `key = value` edits of the design (not supported yet: must be empty).
+    /// `key = value` edits of the design (`--set`, [`crate::design::Design::with_overrides`]).
     pub overrides: Vec<(String, String)>,
     /// The Doppler for the pulling estimates and the budget's Doppler term
     /// ([`DopplerSource::None`] skips both).

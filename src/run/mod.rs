@@ -23,7 +23,7 @@ pub use simulate::{
 use crate::design::Design;
 use crate::link::DopplerSeries;
 use crate::system::System;
-use crate::{Error, Result};
+use crate::Result;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -84,10 +84,8 @@ impl DopplerSource {
     }
 }
 
-/// The design of `source` with `overrides` applied, and its system.
-///
-/// Overrides (`key = value` edits of a design, for sweeps) are not supported yet: a
-/// non-empty list is an [`Error::Input`].
+/// The design of `source` with `overrides` applied ([`Design::with_overrides`]: validated
+/// like a file; errors name the key and value), and its system.
 pub fn resolve_design(
     source: &DesignSource,
     overrides: &[(String, String)],
@@ -96,15 +94,7 @@ pub fn resolve_design(
         DesignSource::Spec(s) => Design::load(s)?,
         DesignSource::Given(d) => (**d).clone(),
     };
-    if let Some((k, _)) = overrides.first() {
-        return Err(Error::input(
-            format!("{}: override {k}", design.origin),
-            format!(
-                "design overrides are not supported yet ({} given); edit the design file",
-                overrides.len()
-            ),
-        ));
-    }
+    let design = design.with_overrides(overrides)?;
     let system = System::from_design(&design)?;
     Ok((design, system))
 }

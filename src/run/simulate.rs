@@ -56,7 +56,7 @@ impl Seeds {
 pub struct SimulateRequest {
     /// The design.
     pub design: DesignSource,
-    /// `key = value` edits of the design (not supported yet: must be empty).
+    /// `key = value` edits of the design (`--set`, [`crate::design::Design::with_overrides`]).
     pub overrides: Vec<(String, String)>,
     /// The model.
     pub model: Model,

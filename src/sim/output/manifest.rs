@@ -17,6 +17,9 @@ pub struct DesignInfo {
     pub origin: String,
     /// The full TOML text of the design, so the run can be repeated from the manifest alone.
     pub toml: String,
+    /// The `--set KEY=VALUE` overrides applied to the file (`toml` is the result).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<(String, String)>,
 }
 
 impl DesignInfo {
@@ -26,6 +29,7 @@ impl DesignInfo {
             name: design.name.clone(),
             origin: design.origin.clone(),
             toml: design.source_text.clone(),
+            overrides: design.overrides.clone(),
         }
     }
 }
