@@ -15,6 +15,7 @@
 //! - [`plot`]: SVG/PNG figures with an embedded font;
 //! - [`system`]: one description of the physical system, built once from a design;
 //! - [`run`]: the library-level run API (what `armlock simulate` / `analyze` do);
+//! - [`study`]: design studies: figures of merit, sweeps, shards and their merge;
 //! - [`report`]: the paper's reproduction.
 
 pub mod design;
@@ -29,6 +30,7 @@ pub mod response;
 pub mod run;
 pub mod sim;
 pub mod spectral;
+pub mod study;
 pub mod system;
 
 pub use error::{Error, Result};

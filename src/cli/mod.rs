@@ -6,6 +6,7 @@ mod design;
 mod doppler;
 mod reproduce;
 mod simulate;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +32,9 @@ enum Command {
     Doppler(doppler::Args),
     /// Amplitude spectral densities (Welch or LPSD) of saved series.
     Asd(asd::Args),
+    /// Figures of merit over a grid of design values (`--vary KEY=a:b:n[:log]`); `merge`
+    /// joins shards.
+    Sweep(sweep::Args),
 }
 
 /// `--set KEY=VALUE` as a `(key, value)` pair (the value is read later, as TOML).
@@ -49,6 +53,7 @@ pub fn main() -> i32 {
         Command::Simulate(a) => simulate::run(a),
         Command::Doppler(a) => doppler::run(a),
         Command::Asd(a) => asd::run(a),
+        Command::Sweep(a) => sweep::run(a),
     };
     match result {
         Ok(()) => 0,
