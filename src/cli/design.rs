@@ -1,7 +1,7 @@
 //! `armlock design`: list the built-in designs, or print one as a file to start from.
 
-use armlock::design::{Design, PRESETS};
 use armlock::design::overrides::renamed_text;
+use armlock::design::{Design, PRESETS};
 use armlock::Error;
 use clap::Subcommand;
 use std::path::PathBuf;
@@ -121,6 +121,10 @@ fn new_design(
         .into());
     }
     std::fs::write(&out, &text).map_err(|e| Error::io(&out, e))?;
-    eprintln!("wrote {} (design `{name}`, from {})", out.display(), src.origin);
+    eprintln!(
+        "wrote {} (design `{name}`, from {})",
+        out.display(),
+        src.origin
+    );
     Ok(())
 }

@@ -78,7 +78,12 @@ struct RunArgs {
 }
 
 fn band(s: &str) -> Result<(f64, f64), Error> {
-    let bad = || Error::input(format!("--band {s}"), "expected lo:hi in Hz with 0 < lo < hi");
+    let bad = || {
+        Error::input(
+            format!("--band {s}"),
+            "expected lo:hi in Hz with 0 < lo < hi",
+        )
+    };
     let (a, b) = s.split_once(':').ok_or_else(bad)?;
     let (a, b): (f64, f64) = (
         a.trim().parse().map_err(|_| bad())?,

@@ -112,10 +112,7 @@ fn set_in(cur: &mut Value, segs: &[Seg], path: String, value: Value, origin: &st
             if !t.contains_key(*k) {
                 if in_stages {
                     let names: Vec<&str> = t.keys().map(String::as_str).collect();
-                    return Err(err(format!(
-                        "no stage {k} (stages: {})",
-                        names.join(", ")
-                    )));
+                    return Err(err(format!("no stage {k} (stages: {})", names.join(", "))));
                 }
                 t.insert((*k).to_string(), Value::Table(Table::new()));
             }
@@ -258,7 +255,11 @@ pub fn renamed_text(text: &str, name: &str, description: &str) -> String {
             in_root = false;
         }
         let key = t.split('=').next().map(str::trim).unwrap_or("");
-        if in_root && !t.starts_with('#') && t.contains('=') && (key == "name" || key == "description") {
+        if in_root
+            && !t.starts_with('#')
+            && t.contains('=')
+            && (key == "name" || key == "description")
+        {
             let v = if key == "name" { name } else { description };
             if key == "name" {
                 seen_name = true;
@@ -297,7 +298,10 @@ mod tests {
         let (_, text) = super::super::PRESETS[0];
         let t = renamed_text(text, "mine", "my design");
         let d = Design::from_toml_str(&t, "mine.toml").unwrap();
-        assert_eq!((d.name.as_str(), d.description.as_str()), ("mine", "my design"));
+        assert_eq!(
+            (d.name.as_str(), d.description.as_str()),
+            ("mine", "my design")
+        );
         assert_eq!(t.matches('#').count(), text.matches('#').count());
         assert!(same_content(&d, &Design::preset("grace-fo").unwrap()) == false);
         let p = Design::preset("grace-fo").unwrap();

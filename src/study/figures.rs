@@ -75,7 +75,8 @@ pub fn trade_1d(r: &SweepResult) -> Figure {
         } else {
             Axis::linear(label)
         };
-        let mut p = Panel::new(x_axis, y_axis).series(Series::line(name, &xs, &ys).color(PALETTE[0]));
+        let mut p =
+            Panel::new(x_axis, y_axis).series(Series::line(name, &xs, &ys).color(PALETTE[0]));
         let (ux, uy): (Vec<f64>, Vec<f64>) = r
             .rows
             .iter()
@@ -102,7 +103,11 @@ pub fn map_2d(r: &SweepResult, name: &str, label: &str, log: bool) -> Figure {
         .collect();
     let tr = |v: f64| if log { v.log10() } else { v };
     let lo = finite.iter().copied().map(tr).fold(f64::INFINITY, f64::min);
-    let hi = finite.iter().copied().map(tr).fold(f64::NEG_INFINITY, f64::max);
+    let hi = finite
+        .iter()
+        .copied()
+        .map(tr)
+        .fold(f64::NEG_INFINITY, f64::max);
     const CLASSES: usize = 6;
     let ax = |k: &super::grid::Axis| {
         if k.log {
@@ -145,10 +150,7 @@ pub fn map_2d(r: &SweepResult, name: &str, label: &str, log: bool) -> Figure {
             "",
         );
     }
-    Figure::new(format!(
-        "{}: {label} (x: not stable)",
-        r.header.design
-    ))
-    .size(900, 700)
-    .panel(p)
+    Figure::new(format!("{}: {label} (x: not stable)", r.header.design))
+        .size(900, 700)
+        .panel(p)
 }

@@ -66,11 +66,7 @@ impl Axis {
         let log = match parts.get(3) {
             None | Some(&"lin") => false,
             Some(&"log") => true,
-            Some(other) => {
-                return Err(bad(format!(
-                    "spacing `{other}`: expected `log` or `lin`"
-                )))
-            }
+            Some(other) => return Err(bad(format!("spacing `{other}`: expected `log` or `lin`"))),
         };
         if log && lo <= 0.0 {
             return Err(bad(format!("log spacing needs start > 0, found {lo}")));
@@ -212,7 +208,14 @@ mod tests {
         assert!((v[1] - 10.0).abs() < 1e-12);
         let b = Axis::parse("link.tau_s=1e-3:2e-3:2").unwrap();
         assert_eq!(b.values(), vec![1e-3, 2e-3]);
-        for bad in ["k=2:1:3", "k=1:2:0", "k=1:2", "k=0:1:3:log", "k=1:2:3:cubic", "=1:2:3"] {
+        for bad in [
+            "k=2:1:3",
+            "k=1:2:0",
+            "k=1:2",
+            "k=0:1:3:log",
+            "k=1:2:3:cubic",
+            "=1:2:3",
+        ] {
             assert!(Axis::parse(bad).is_err(), "{bad}");
         }
         let g = Grid::new(vec![a, b]).unwrap();

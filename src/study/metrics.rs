@@ -267,26 +267,29 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
     out
 }
 
-/// The sweep grid: log-spaced from 1e-5 to 1e5 Hz, plus `analyze`'s points around every
-/// null where `2 |G| >= 0.1` somewhere above (with relative offsets from 1e-7), and those
-/// nulls.
+/// The sweep grid: log-spaced from 1e-5 to 1e5 Hz, plus points around every arm null below
+/// the last frequency where `2 |G| >= 0.5` (times 1.5), with relative offsets from 1e-6
+/// (4 per decade), and those nulls. Above that frequency `|L| < 0.5`: no crossing, and at
+/// most 6 dB of enhancement, which the base grid samples; near a null `L` goes to 0 and
+/// `1 + L` to 1, so nothing else is to be found there. The innermost offset keeps
+/// `|L| ~ |G| 2 pi n 1e-6 < 1` for `|G| < 1e3`, so a null's pair of crossings is bracketed.
 pub fn metric_grid(lp: &Loop, per_decade: usize) -> (Vec<f64>, Vec<f64>) {
     let (f_min, f_max) = (1e-5, 1e5);
     let mut f = logspace(f_min, f_max, per_decade.max(4));
     let cut = f
         .iter()
         .rev()
-        .find(|&&x| 2.0 * lp.controller.eval_hz(x).norm() >= 0.1)
+        .find(|&&x| 2.0 * lp.controller.eval_hz(x).norm() >= 0.5)
         .copied()
         .unwrap_or(f_min)
         * 1.5;
     let nulls: Vec<f64> = lp.nulls(cut.min(f_max));
     for (i, &fnull) in nulls.iter().enumerate() {
         let r_max = 0.5 / (i + 1) as f64;
-        if r_max <= 1e-7 {
+        if r_max <= 1e-6 {
             continue;
         }
-        for r in logspace(1e-7, r_max, 6) {
+        for r in logspace(1e-6, r_max, 4) {
             for x in [fnull * (1.0 - r), fnull * (1.0 + r)] {
                 if x >= f_min && x <= f_max {
                     f.push(x);
@@ -303,7 +306,12 @@ pub fn metric_grid(lp: &Loop, per_decade: usize) -> (Vec<f64>, Vec<f64>) {
 /// search in `ln f` around the smallest. Returns `(f, dB)`.
 fn min_suppression(lp: &Loop, band: (f64, f64)) -> (f64, f64) {
     let h = |u: f64| (1.0 + lp.open_loop(u.exp())).norm();
-    let pts = logspace(band.0, band.1, 60);
+    let mut pts = logspace(band.0, band.1, 60);
+    // logspace's ends go through exp(ln x): pin them to the band's edges.
+    pts[0] = band.0;
+    if let Some(l) = pts.last_mut() {
+        *l = band.1;
+    }
     let (mut best, mut bv) = (0, f64::INFINITY);
     for (i, &f) in pts.iter().enumerate() {
         let v = h(f.ln());
@@ -315,7 +323,7 @@ fn min_suppression(lp: &Loop, band: (f64, f64)) -> (f64, f64) {
     let b = pts[(best + 1).min(pts.len() - 1)].ln();
     let (u, v) = golden_min(h, a, b);
     if v < bv {
-        (u.exp(), db(v))
+        (u.exp().clamp(band.0, band.1), db(v))
     } else {
         (pts[best], db(bv))
     }
@@ -363,9 +371,9 @@ pub struct PullingSpectrum {
 
 impl PullingSpectrum {
     /// Bins below this index are kept one by one.
-    pub const EXACT_BINS: usize = 512;
+    pub const EXACT_BINS: usize = 256;
     /// Ratio of a band's upper to lower edge above them.
-    pub const BAND_RATIO: f64 = 1.002;
+    pub const BAND_RATIO: f64 = 1.01;
 
     /// The spectrum of `day` (see the type's doc).
     pub fn new(day: &DopplerSeries) -> PullingSpectrum {

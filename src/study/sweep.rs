@@ -164,7 +164,16 @@ fn check_keys(base: &Design, grid: &Grid) -> Result<()> {
         let v = super::grid::format_value(a.lo);
         if let Err(e) = base.with_overrides(&[(a.key.clone(), v)]) {
             let msg = e.to_string();
-            let structural = ["no stage", "unknown field", "invalid type", "not a table", "not an array", "out of range", "takes only", "takes no"];
+            let structural = [
+                "no stage",
+                "unknown field",
+                "invalid type",
+                "not a table",
+                "not an array",
+                "out of range",
+                "takes only",
+                "takes no",
+            ];
             if structural.iter().any(|s| msg.contains(s)) {
                 return Err(Error::input(format!("--vary {}", a.key), msg));
             }
@@ -391,9 +400,12 @@ pub fn read_sweep(dir: &Path) -> Result<SweepResult> {
             if s.is_empty() {
                 return Ok(None);
             }
-            s.parse::<f64>()
-                .map(Some)
-                .map_err(|_| Error::input(at.clone(), format!("column {}: `{s}` is not a number", i + 1)))
+            s.parse::<f64>().map(Some).map_err(|_| {
+                Error::input(
+                    at.clone(),
+                    format!("column {}: `{s}` is not a number", i + 1),
+                )
+            })
         };
         let index: usize = rec
             .get(0)

@@ -151,16 +151,17 @@ pub fn time_metrics(design: &Design, t: &TimeSettings) -> TimeMetrics {
         if tail.len() >= 32 {
             let (lo, hi) = tail
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
             pp.push(0.5 * (hi - lo));
             if let Ok(sp) = welch(tail, rate, &WelchConfig::default()) {
-                let v: Vec<f64> = sp
-                    .f
-                    .iter()
-                    .zip(&sp.psd)
-                    .filter(|(f, _)| **f >= t.band.0 && **f <= t.band.1)
-                    .map(|(_, p)| p.sqrt())
-                    .collect();
+                let v: Vec<f64> =
+                    sp.f.iter()
+                        .zip(&sp.psd)
+                        .filter(|(f, _)| **f >= t.band.0 && **f <= t.band.1)
+                        .map(|(_, p)| p.sqrt())
+                        .collect();
                 if !v.is_empty() {
                     asd.push(v.iter().sum::<f64>() / v.len() as f64);
                 }
