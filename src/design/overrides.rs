@@ -303,8 +303,11 @@ mod tests {
             ("mine", "my design")
         );
         assert_eq!(t.matches('#').count(), text.matches('#').count());
-        assert!(same_content(&d, &Design::preset("grace-fo").unwrap()) == false);
         let p = Design::preset("grace-fo").unwrap();
+        // Renamed back, the copy is the preset again: no warning for an unedited copy.
+        let back = Design::from_toml_str(&renamed_text(&t, &p.name, &p.description), "x.toml");
+        assert!(same_content(&back.unwrap(), &p));
+        assert!(!same_content(&d, &p));
         assert_eq!(d.stages, p.stages);
         assert_eq!(d.link, p.link);
     }
