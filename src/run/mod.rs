@@ -71,13 +71,10 @@ pub enum DopplerSource {
 impl DopplerSource {
     /// The series, or `None` for [`DopplerSource::None`].
     pub fn load(&self) -> Result<Option<Arc<DopplerSeries>>> {
-        use crate::link::doppler::{load_doppler, ChainConfig};
+        use crate::link::doppler::{load_doppler, shipped_doppler, ChainConfig};
         Ok(match self {
-            DopplerSource::Shipped => Some(Arc::new(load_doppler(None, &ChainConfig::default())?)),
-            DopplerSource::File(p) => Some(Arc::new(load_doppler(
-                Some(p.as_path()),
-                &ChainConfig::default(),
-            )?)),
+            DopplerSource::Shipped => Some(Arc::new(shipped_doppler(&ChainConfig::default())?)),
+            DopplerSource::File(p) => Some(Arc::new(load_doppler(p, &ChainConfig::default())?)),
             DopplerSource::Series(s) => Some(s.clone()),
             DopplerSource::None => None,
         })
