@@ -280,7 +280,7 @@ fn column_sink_keeps_n_samples_of_the_chosen_channels() {
 #[test]
 fn bad_requests_are_input_errors() {
     let mut req = SimulateRequest {
-        overrides: vec![("link.tau_s".into(), "2e-3".into())],
+        overrides: vec![("link.tau_s".into(), "-2e-3".into())],
         ..Default::default()
     };
     let e = run::plan(&req).unwrap_err();
