@@ -14,6 +14,9 @@ use std::path::PathBuf;
 pub struct Args {
     #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = DESIGN_HELP, help_heading = INPUTS)]
     pub design: String,
+    /// Override a design key, validated like the file (repeatable): `--set stages.G0.k=6`.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg, help_heading = INPUTS)]
+    pub set: Vec<(String, String)>,
     /// Skip the Doppler: by default the pulling estimate (paper eq. 3) and the budget's
     /// Doppler term use the shipped GRACE day (round-trip Doppler = twice one-way).
     #[arg(long, help_heading = INPUTS)]
@@ -71,7 +74,7 @@ fn settings(args: &Args) -> Result<MarginSettings, Error> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let req = AnalyzeRequest {
         design: args.design.as_str().into(),
-        overrides: Vec::new(),
+        overrides: args.set.clone(),
         doppler: if args.no_doppler {
             DopplerSource::None
         } else {

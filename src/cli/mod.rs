@@ -9,6 +9,7 @@ mod doppler;
 mod judge;
 mod reproduce;
 mod simulate;
+mod sweep;
 
 use clap::{Arg, ArgAction, CommandFactory, FromArgMatches, Parser, Subcommand};
 
@@ -57,6 +58,9 @@ enum Command {
     Doppler(doppler::Args),
     /// Amplitude spectral densities (Welch or LPSD) of saved series.
     Asd(asd::Args),
+    /// Figures of merit over a grid of design values (`--vary KEY=a:b:n[:log]`); `merge`
+    /// joins shards.
+    Sweep(sweep::Args),
     /// Print a shell completion script to stdout.
     Completions(completions::Args),
     /// Print the man page (roff) to stdout.
@@ -95,6 +99,11 @@ fn layout(cmd: clap::Command, top: bool) -> clap::Command {
     cmd
 }
 
+/// `--set KEY=VALUE` as a `(key, value)` pair (the value is read later, as TOML).
+pub(crate) fn set_arg(s: &str) -> Result<(String, String), String> {
+    armlock::design::parse_assignment(s).map_err(|e| e.to_string())
+}
+
 /// Runs the command line and returns the process exit code
 /// (0 success, 1 a run that failed, 2 bad input; 130 after Ctrl-C is exited directly).
 pub fn main() -> i32 {
@@ -112,6 +121,7 @@ pub fn main() -> i32 {
         Command::Asd(a) => asd::run(a),
         Command::Completions(a) => completions::completions(a),
         Command::Man => completions::man(),
+        Command::Sweep(a) => sweep::run(a),
     };
     match result {
         Ok(()) => 0,

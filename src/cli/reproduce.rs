@@ -11,6 +11,9 @@ use std::time::Instant;
 pub struct Args {
     #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = DESIGN_HELP, help_heading = INPUTS)]
     pub design: String,
+    /// Override a design key, validated like the file (repeatable): `--set stages.G0.k=6`.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg, help_heading = INPUTS)]
+    pub set: Vec<(String, String)>,
     /// Output directory (created if missing): index.html, report.md, figures, summary.json,
     /// runs/.
     #[arg(long, value_name = "DIR", default_value = "armlock-report", help_heading = OUTPUTS)]
@@ -28,6 +31,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out: args.out,
         quick: args.quick,
         design: args.design,
+        overrides: args.set,
     };
     let t0 = Instant::now();
     let tty = std::io::stderr().is_terminal();
