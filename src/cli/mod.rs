@@ -58,8 +58,7 @@ enum Command {
     Doppler(doppler::Args),
     /// Amplitude spectral densities (Welch or LPSD) of saved series.
     Asd(asd::Args),
-    /// Figures of merit over a grid of design values (`--vary KEY=a:b:n[:log]`); `merge`
-    /// joins shards.
+    /// Figures of merit over a grid of design values (and `sweep merge` for shards).
     Sweep(sweep::Args),
     /// Print a shell completion script to stdout.
     Completions(completions::Args),

@@ -45,7 +45,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = DESIGN_HELP, help_heading = INPUTS)]
     pub design: String,
     /// Override a design key, validated like the file (repeatable): `--set stages.G0.k=6`.
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg)]
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg, help_heading = super::INPUTS)]
     pub set: Vec<(String, String)>,
     /// Ranging data for the Doppler input (any format `armlock doppler` reads)
     /// [default: the shipped day].

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 
 /// Arguments of `armlock sweep`.
 #[derive(clap::Args, Debug)]
-#[command(args_conflicts_with_subcommands = true)]
+#[command(args_conflicts_with_subcommands = true, after_help = super::AFTER_HELP)]
 pub struct Args {
     #[command(subcommand)]
     command: Option<Cmd>,
@@ -27,13 +27,13 @@ enum Cmd {
     /// sweep.json as one process would write.
     Merge {
         /// The shard folders.
-        #[arg(required = true)]
+        #[arg(required = true, help_heading = super::INPUTS)]
         dirs: Vec<PathBuf>,
         /// Output folder.
-        #[arg(long)]
+        #[arg(long, help_heading = super::OUTPUTS)]
         out: PathBuf,
         /// Skip the figures.
-        #[arg(long)]
+        #[arg(long, help_heading = super::OUTPUTS)]
         no_figures: bool,
     },
 }
@@ -41,39 +41,38 @@ enum Cmd {
 /// The sweep itself.
 #[derive(clap::Args, Debug)]
 struct RunArgs {
-    /// Design: a preset name or a design file.
-    #[arg(long, default_value = "grace-fo")]
+    #[arg(long, value_name = "FILE|NAME", default_value = "grace-fo", help = super::DESIGN_HELP, help_heading = super::INPUTS)]
     design: String,
     /// Override a design key before the sweep (repeatable): `--set stages.G0.k=6`.
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg)]
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = super::set_arg, help_heading = super::INPUTS)]
     set: Vec<(String, String)>,
     /// A varied key: `KEY=a:b:n` (linear) or `KEY=a:b:n:log` (repeatable; cartesian
     /// product, at most 100000 points in all).
-    #[arg(long, value_name = "KEY=a:b:n[:log]")]
+    #[arg(long, value_name = "KEY=a:b:n[:log]", help_heading = super::INPUTS)]
     vary: Vec<String>,
     /// Band of the minimum suppression (and the locked ASD), Hz: `lo:hi`.
-    #[arg(long, default_value = "1:10")]
+    #[arg(long, default_value = "1:10", help_heading = super::OPTIONS)]
     band: String,
     /// Skip the Doppler pulling (shipped day, Parseval).
-    #[arg(long)]
+    #[arg(long, help_heading = super::INPUTS)]
     no_doppler: bool,
     /// Also run every point in the time domain with this model.
-    #[arg(long, value_name = "econ|hifi", value_parser = ["econ", "hifi"])]
+    #[arg(long, value_name = "econ|hifi", value_parser = ["econ", "hifi"], help_heading = super::OPTIONS)]
     time_domain: Option<String>,
     /// Simulated time per time-domain run (s).
-    #[arg(long, default_value_t = 300.0, requires = "time_domain")]
+    #[arg(long, default_value_t = 300.0, requires = "time_domain", help_heading = super::OPTIONS)]
     duration: f64,
     /// Seeds of the time-domain runs: `A..B` or `A,B,C`.
-    #[arg(long, default_value = "1", requires = "time_domain")]
+    #[arg(long, default_value = "1", requires = "time_domain", help_heading = super::OPTIONS)]
     seeds: String,
     /// Compute only shard I of N (every N-th point from I, 0-based) into OUT.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", help_heading = super::OPTIONS)]
     shard: Option<String>,
     /// Output folder.
-    #[arg(long, default_value = "armlock-sweep")]
+    #[arg(long, default_value = "armlock-sweep", help_heading = super::OUTPUTS)]
     out: PathBuf,
     /// Skip the figures (shards never draw them).
-    #[arg(long)]
+    #[arg(long, help_heading = super::OUTPUTS)]
     no_figures: bool,
 }
 
