@@ -204,7 +204,10 @@ fn verdict_line(r: &LoopReport) -> String {
                 "UNSTABLE ({} encirclements; growing poles: {})",
                 v.encirclements,
                 if poles.is_empty() {
-                    "none found".to_string()
+                    r.growing_poles
+                        .diagnostic
+                        .clone()
+                        .unwrap_or_else(|| "none found".to_string())
                 } else {
                     poles.join("; ")
                 }

@@ -9,7 +9,9 @@
 //! atom    := name | '(' sum ')'         name = [A-Za-z_][A-Za-z0-9_]*
 //! ```
 //! Limits (errors, not crashes): powers up to [`MAX_POWER`], parentheses nested up to
-//! [`MAX_DEPTH`] deep.
+//! [`MAX_DEPTH`] deep, and at most [`MAX_EXPANDED_STAGES`] stage copies once every power is
+//! expanded (`((G^64)^64)^64` is 262144 copies: refused here, where it once hung). The design
+//! also limits the expanded order ([`MAX_EXPANDED_ORDER`], see [`Expr::expanded_order`]).
 //! `^` binds tighter than `*`, which binds tighter than `+`. Parentheses are kept in the tree
 //! (`(A * B) * C` is a product whose first factor is a product), so that an expression prints
 //! back ([`std::fmt::Display`]) to text that parses to the same tree.
@@ -21,6 +23,12 @@ use std::fmt;
 pub const MAX_POWER: u32 = 64;
 /// The deepest nesting of parentheses accepted.
 pub const MAX_DEPTH: usize = 64;
+/// The most stage copies an expression may expand to (each `^n` multiplies its base's count).
+pub const MAX_EXPANDED_STAGES: u64 = 2000;
+/// The most poles plus zeros a controller may have once expanded (checked by the design
+/// against its stages' orders): the response, the poles' polynomial and the simulation's
+/// filter sections all grow with it.
+pub const MAX_EXPANDED_ORDER: u64 = 2000;
 
 /// A parsed controller expression.
 ///
@@ -86,7 +94,7 @@ impl Expr {
                 "empty expression: expected stage names joined by `*`, `+`, `^n` and parentheses",
             ));
         }
-        let e = p.sum()?;
+        let (e, _) = p.sum()?;
         p.skip_ws();
         if let Some(c) = p.peek() {
             let what = if c == ')' {
@@ -97,6 +105,37 @@ impl Expr {
             return Err(p.error(&what));
         }
         Ok(e)
+    }
+
+    /// The number of stage copies once every power is expanded (saturating).
+    pub fn expanded_stages(&self) -> u64 {
+        self.expanded_order(&|_| 1)
+    }
+
+    /// The sum over the expanded stage copies of `order(name)` (e.g. each stage's poles plus
+    /// zeros), saturating: what [`Expr::to_lti_with`] would build, without building it.
+    pub fn expanded_order(&self, order: &impl Fn(&str) -> u64) -> u64 {
+        match self {
+            Expr::Stage(n) => order(n),
+            Expr::Sum(v) | Expr::Product(v) => v
+                .iter()
+                .fold(0u64, |a, e| a.saturating_add(e.expanded_order(order))),
+            Expr::Power(b, n) => b.expanded_order(order).saturating_mul(u64::from(*n)),
+        }
+    }
+
+    /// Checks the expanded order (`order(name)`: a stage's poles plus zeros) against
+    /// [`MAX_EXPANDED_ORDER`]; the error message says how large it is and the limit.
+    pub fn check_expanded_order(&self, order: &impl Fn(&str) -> u64) -> Result<u64, String> {
+        let n = self.expanded_order(order);
+        if n > MAX_EXPANDED_ORDER {
+            Err(format!(
+                "the expression expands to {n} poles and zeros, at most \
+                 {MAX_EXPANDED_ORDER} are supported: use fewer or smaller powers"
+            ))
+        } else {
+            Ok(n)
+        }
     }
 
     /// The distinct stage names used, in order of first appearance.
@@ -284,47 +323,91 @@ impl Parser<'_> {
         }
     }
 
-    fn sum(&mut self) -> Result<Expr, ParseError> {
-        let mut terms = vec![self.product()?];
+    /// The error for an expression part starting at `column` that expands to `count` copies.
+    fn too_many(&self, column: usize, count: u64) -> ParseError {
+        let count = if count == u64::MAX {
+            "more than 1.8e19".to_string()
+        } else {
+            count.to_string()
+        };
+        self.error_at(
+            column,
+            &format!(
+                "expression too large: it expands to {count} stage copies, at most \
+                 {MAX_EXPANDED_STAGES} are supported"
+            ),
+        )
+    }
+
+    /// Adds `more` copies to `total`, or the error at `column` past [`MAX_EXPANDED_STAGES`].
+    fn add_count(&self, total: u64, more: u64, column: usize) -> Result<u64, ParseError> {
+        let t = total.saturating_add(more);
+        if t > MAX_EXPANDED_STAGES {
+            Err(self.too_many(column, t))
+        } else {
+            Ok(t)
+        }
+    }
+
+    // Each level returns its subtree and its expanded stage count, so the limit is checked
+    // as the text is read (no repeated walks of the tree).
+    fn sum(&mut self) -> Result<(Expr, u64), ParseError> {
+        let (first, mut count) = self.product()?;
+        let mut terms = vec![first];
         loop {
             self.skip_ws();
             if self.peek() == Some('+') {
                 self.pos += 1;
-                terms.push(self.product()?);
+                self.skip_ws();
+                let at = self.pos;
+                let (t, c) = self.product()?;
+                count = self.add_count(count, c, at)?;
+                terms.push(t);
             } else {
                 break;
             }
         }
-        Ok(if terms.len() == 1 {
-            terms.pop().expect("one term")
-        } else {
-            Expr::Sum(terms)
-        })
+        Ok((
+            if terms.len() == 1 {
+                terms.pop().expect("one term")
+            } else {
+                Expr::Sum(terms)
+            },
+            count,
+        ))
     }
 
-    fn product(&mut self) -> Result<Expr, ParseError> {
-        let mut factors = vec![self.power()?];
+    fn product(&mut self) -> Result<(Expr, u64), ParseError> {
+        let (first, mut count) = self.power()?;
+        let mut factors = vec![first];
         loop {
             self.skip_ws();
             if self.peek() == Some('*') {
                 self.pos += 1;
-                factors.push(self.power()?);
+                self.skip_ws();
+                let at = self.pos;
+                let (f, c) = self.power()?;
+                count = self.add_count(count, c, at)?;
+                factors.push(f);
             } else {
                 break;
             }
         }
-        Ok(if factors.len() == 1 {
-            factors.pop().expect("one factor")
-        } else {
-            Expr::Product(factors)
-        })
+        Ok((
+            if factors.len() == 1 {
+                factors.pop().expect("one factor")
+            } else {
+                Expr::Product(factors)
+            },
+            count,
+        ))
     }
 
-    fn power(&mut self) -> Result<Expr, ParseError> {
-        let base = self.atom()?;
+    fn power(&mut self) -> Result<(Expr, u64), ParseError> {
+        let (base, count) = self.atom()?;
         self.skip_ws();
         if self.peek() != Some('^') {
-            return Ok(base);
+            return Ok((base, count));
         }
         self.pos += 1;
         self.skip_ws();
@@ -353,10 +436,14 @@ impl Parser<'_> {
         if self.peek() == Some('^') {
             return Err(self.error("a power of a power needs parentheses: write `(A^2)^3`"));
         }
-        Ok(Expr::Power(Box::new(base), n))
+        let total = count.saturating_mul(u64::from(n));
+        if total > MAX_EXPANDED_STAGES {
+            return Err(self.too_many(start, total));
+        }
+        Ok((Expr::Power(Box::new(base), n), total))
     }
 
-    fn atom(&mut self) -> Result<Expr, ParseError> {
+    fn atom(&mut self) -> Result<(Expr, u64), ParseError> {
         self.skip_ws();
         match self.peek() {
             None => Err(self.error("unexpected end of expression: expected a stage name or `(`")),
@@ -395,7 +482,7 @@ impl Parser<'_> {
                 {
                     self.pos += 1;
                 }
-                Ok(Expr::Stage(self.chars[start..self.pos].iter().collect()))
+                Ok((Expr::Stage(self.chars[start..self.pos].iter().collect()), 1))
             }
             Some(c) => Err(self.error(&format!("unexpected `{c}`: expected a stage name or `(`"))),
         }

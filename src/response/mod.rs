@@ -43,13 +43,15 @@ mod roots;
 
 pub use analysis::{analyze_design, analyze_loop, DesignAnalysis, LoopReport};
 pub use budget::{noise_budget, BudgetInputs, NoiseBudget, PowerLaw};
-pub use grid::{frequency_grid, GridSettings};
+pub use grid::{check_grid, frequency_grid, grid_points, GridSettings};
 pub use margins::{
     stability_margins, Crossing, Extremum, MarginSettings, Margins, PhaseCrossing, Slope,
 };
 pub use nyquist::{nyquist, NyquistVerdict};
 pub use poles::{growing_poles, poly_roots, ClosedLoopPole, PoleSearch};
-pub use pulling::{pulling_from_psd, pulling_from_series, pulling_from_series_detrended};
+pub use pulling::{
+    pulling_from_psd, pulling_from_psd_bins, pulling_from_series, pulling_from_series_detrended,
+};
 
 use crate::lti::Lti;
 use num_complex::Complex64;
@@ -209,7 +211,8 @@ impl Loop {
     }
 }
 
-/// The nulls of `T_arm = 1 - exp(-s tau)`: `n / tau` for `n = 1, 2, ...` up to `f_max` Hz.
+/// The nulls of `T_arm = 1 - exp(-s tau)`: `n / tau` for `n = 1, 2, ...` up to `f_max` Hz,
+/// at most [`grid::MAX_NULLS`] of them (see [`grid::check_grid`]).
 pub fn arm_nulls(tau: f64, f_max: f64) -> Vec<f64> {
     let mut v = Vec::new();
     if tau.is_nan() || tau <= 0.0 || !f_max.is_finite() {
@@ -218,7 +221,7 @@ pub fn arm_nulls(tau: f64, f_max: f64) -> Vec<f64> {
     let mut n = 1u64;
     loop {
         let f = n as f64 / tau;
-        if f > f_max {
+        if f > f_max || n > grid::MAX_NULLS {
             break;
         }
         v.push(f);

@@ -22,6 +22,9 @@
 //!   `f_end` and the large arc) stays in the disc `|1 + L - 1| < 1/2` and adds no winding.
 //!   Condition: the controller (times a rational arm) is proper leaf by leaf after merging
 //!   products, and the loop is strictly proper overall; otherwise the verdict is refused.
+//! - **Limit**: at most [`MAX_EVALUATIONS`] evaluations of `L` (the presets need about 1e5);
+//!   a loop whose walk needs more (roots near 1e300 Hz with a delay, whose tail starts where
+//!   the delay's fine steps never end) is refused with an error, not walked for ever.
 
 use super::{Arm, Loop};
 use crate::lti::Lti;
@@ -29,6 +32,9 @@ use crate::{Error, Result};
 use num_complex::Complex64;
 use serde::Serialize;
 use std::f64::consts::PI;
+
+/// The most evaluations of `L` one Nyquist walk may make before it is refused.
+pub const MAX_EVALUATIONS: usize = 20_000_000;
 
 /// The outcome of the Nyquist test.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -108,6 +114,12 @@ pub fn nyquist(lp: &Loop, grid: &[f64]) -> Result<NyquistVerdict> {
     };
     let grid_top = grid.last().copied().unwrap_or(1.0);
     let mut f_end = (2.0 * roots_max / (2.0 * PI)).max(grid_top).max(1e-3);
+    if !f_end.is_finite() {
+        return Err(Error::input(
+            "controller",
+            "roots too large to bound |L| at high frequency (beyond f64): Nyquist refused",
+        ));
+    }
     let tail = loop {
         match bound(2.0 * PI * f_end) {
             None => {
@@ -193,6 +205,16 @@ pub fn nyquist(lp: &Loop, grid: &[f64]) -> Result<NyquistVerdict> {
         pos += w.axis_step(pts[k - 1], pts[k], prev, next, max_df, 0);
         prev = next;
     }
+    if w.evaluations >= MAX_EVALUATIONS {
+        return Err(Error::input(
+            "controller",
+            format!(
+                "the Nyquist walk up to {f_end:e} Hz (where |L| < 1/2 is proved) needs more than \
+                 {MAX_EVALUATIONS} evaluations of L: roots this far above the loop's band \
+                 cannot be walked, Nyquist refused"
+            ),
+        ));
+    }
     let end_arg = prev.0.arg();
     total += 2.0 * pos - 2.0 * end_arg;
     let winding_raw = total / (2.0 * PI);
@@ -247,7 +269,11 @@ impl Walker<'_> {
 
     /// Phase change of `1 + L` from `f0` to `f1` (Hz), subdividing as needed.
     fn axis_step(&mut self, f0: f64, f1: f64, a: Pt, b: Pt, max_df: f64, depth: u32) -> f64 {
-        if depth < 60 && (Self::too_coarse(a, b) || f1 - f0 > max_df) && f1 - f0 > 1e-14 * f1 {
+        if depth < 60
+            && self.evaluations < MAX_EVALUATIONS
+            && (Self::too_coarse(a, b) || f1 - f0 > max_df)
+            && f1 - f0 > 1e-14 * f1
+        {
             let fm = if f0 > 0.0 && f1 / f0 < 1.5 || f0 == 0.0 {
                 0.5 * (f0 + f1)
             } else {
@@ -262,7 +288,7 @@ impl Walker<'_> {
 
     /// Phase change of `1 + L` along the indentation from `th0` to `th1`.
     fn arc_step(&mut self, eps: f64, th0: f64, th1: f64, a: Pt, b: Pt, depth: u32) -> f64 {
-        if depth < 40 && Self::too_coarse(a, b) {
+        if depth < 40 && self.evaluations < MAX_EVALUATIONS && Self::too_coarse(a, b) {
             let tm = 0.5 * (th0 + th1);
             let m = self.at_s(Complex64::from_polar(eps, tm));
             return self.arc_step(eps, th0, tm, a, m, depth + 1)

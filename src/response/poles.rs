@@ -15,8 +15,13 @@
 //! of every local minimum of `|1 + L|` below 1 on the axis. [`PoleSearch::approximation`] says
 //! how the roots were seeded; [`ClosedLoopPole::approx_valid`] whether a root came from the
 //! approximation where it is accurate.
+//!
+//! **Limits.** A characteristic polynomial above [`MAX_POLY_DEGREE`], or one whose
+//! coefficients overflow (a gain of 1e300, roots near 1e300 rad/s, hundreds of stages), is not
+//! solved: [`PoleSearch::diagnostic`] says so and only the axis seeds are polished. The
+//! Nyquist verdict, which needs no polynomial, stands either way.
 
-use super::grid::{frequency_grid, GridSettings};
+use super::grid::{check_grid, frequency_grid, GridSettings};
 use super::{Arm, Loop};
 use crate::lti::Lti;
 use num_complex::Complex64;
@@ -24,6 +29,10 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 type C = Complex64;
+
+/// The largest characteristic-polynomial degree solved by Aberth's iteration (each
+/// iteration costs `degree^2`; the presets need about 30).
+pub const MAX_POLY_DEGREE: usize = 512;
 
 /// A closed-loop pole of the exact delayed loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -53,6 +62,10 @@ pub struct PoleSearch {
     /// Right-half-plane poles of the exact equation (conjugates listed separately), by
     /// decreasing growth rate.
     pub poles: Vec<ClosedLoopPole>,
+    /// Why the poles could not all be named (e.g. "cannot name poles: coefficients
+    /// overflow"), if so; `poles` then holds only those found from the axis seeds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnostic: Option<String>,
 }
 
 impl PoleSearch {
@@ -102,18 +115,38 @@ pub fn growing_poles(lp: &Loop, pade_order: usize) -> PoleSearch {
     };
     let chi = add(&mul(&mul(&d, &da), &qe), &mul(&mul(&n, &na), &qem));
     let delay = lp.arm.tau().unwrap_or(0.0) + lp.extra_delay.abs();
-    let mut seeds: Vec<(C, bool)> = aberth(&chi)
+    let degree = chi.len().saturating_sub(1);
+    let mut diagnostic = None;
+    let roots = if !w0.is_finite() || chi.iter().any(|c| !(c.re.is_finite() && c.im.is_finite())) {
+        diagnostic = Some(format!(
+            "cannot name poles: coefficients overflow (characteristic polynomial of degree \
+             {degree} has non-finite coefficients: gains, roots or stage counts too large)"
+        ));
+        Vec::new()
+    } else if degree > MAX_POLY_DEGREE {
+        diagnostic = Some(format!(
+            "cannot name poles: characteristic polynomial of degree {degree} is above the \
+             {MAX_POLY_DEGREE} solved"
+        ));
+        Vec::new()
+    } else {
+        aberth(&chi)
+    };
+    let mut seeds: Vec<(C, bool)> = roots
         .into_iter()
         .map(|x| x * w0)
-        .filter(|s0| s0.re > 0.0)
+        .filter(|s0| s0.re > 0.0 && s0.re.is_finite() && s0.im.is_finite())
         .map(|s0| (s0, s0.norm() * delay <= 3.0))
         .collect();
     // Extra seeds where the approximation is poor: just right of every local minimum of
-    // |1 + L| on the axis below 1 (a growing pole close to the axis makes one).
-    let grid = frequency_grid(
-        &GridSettings::default(),
-        &lp.nulls(GridSettings::default().f_max),
-    );
+    // |1 + L| on the axis below 1 (a growing pole close to the axis makes one). Skipped for
+    // an arm whose grid would be too large (the grid's own limit).
+    let gs = GridSettings::default();
+    let grid = if check_grid(&gs, lp.arm.tau()).is_ok() {
+        frequency_grid(&gs, &lp.nulls(gs.f_max))
+    } else {
+        Vec::new()
+    };
     let d: Vec<f64> = grid
         .iter()
         .map(|&f| (1.0 + lp.open_loop(f)).norm())
@@ -160,8 +193,9 @@ pub fn growing_poles(lp: &Loop, pade_order: usize) -> PoleSearch {
     };
     PoleSearch {
         approximation,
-        degree: chi.len().saturating_sub(1),
+        degree,
         poles,
+        diagnostic,
     }
 }
 
@@ -307,12 +341,16 @@ fn sub(a: &[C], b: &[C]) -> Vec<C> {
 
 /// All roots of the polynomial `sum a_k x^k` (ascending coefficients) by the Aberth-Ehrlich
 /// method, started on circles from the upper convex hull (Newton polygon) of `ln |a_k|`.
-/// Roots at 0 (leading low-order zero coefficients) are returned exactly.
+/// Roots at 0 (leading low-order zero coefficients) are returned exactly. A polynomial with a
+/// non-finite coefficient has no roots returned (empty).
 pub fn poly_roots(a: &[C]) -> Vec<C> {
     aberth(a)
 }
 
 fn aberth(a: &[C]) -> Vec<C> {
+    if a.iter().any(|c| !(c.re.is_finite() && c.im.is_finite())) {
+        return Vec::new();
+    }
     // Trim negligible top coefficients (exact zeros) and count roots at 0.
     let mut hi = a.len();
     while hi > 0 && a[hi - 1].norm() == 0.0 {
@@ -329,6 +367,12 @@ fn aberth(a: &[C]) -> Vec<C> {
     let p: Vec<C> = a[lo..hi].to_vec();
     let n = p.len() - 1;
     let mut z = initial_guesses(&p);
+    // The hull spans 0..=n when every coefficient is finite, so this only guards the
+    // iteration's indexing: pad on the unit circle, never index past the guesses.
+    while z.len() < n {
+        z.push(C::from_polar(1.0, 0.4 + z.len() as f64));
+    }
+    z.truncate(n);
     let mut done = vec![false; n];
     for _ in 0..2000 {
         let mut all = true;

@@ -44,6 +44,38 @@ pub fn pulling_from_psd(lp: &Loop, f: &[f64], psd: &[f64]) -> f64 {
     total.sqrt()
 }
 
+/// `sqrt( sum_k |G/(1+L)|^2(f_k) S_k df )` (Hz): the plain bin sum over a one-sided PSD `psd`
+/// (Hz^2/Hz) on equally spaced bins `f` (Hz) of width `df` (Hz), each bin standing for
+/// `[f_k - df/2, f_k + df/2]`.
+///
+/// This is the estimator to use on a Welch PSD: by Parseval, `sum_k S_k df` over all bins is
+/// the series' (window-weighted) mean square, so a line between or below the bins (the
+/// orbital line of a day of Doppler sits in the first few) keeps its power, which
+/// [`pulling_from_psd`]'s power-law interpolation from the first bin up loses (11-14 % low on
+/// the shipped day). Bins with `f < 0` or a non-finite PSD count as zero.
+///
+/// ```
+/// use armlock::lti::Lti;
+/// use armlock::response::{pulling_from_psd_bins, Arm, Loop};
+/// // G = 1, T = 1: |G/(1+L)| = 1/2; S = 4 Hz^2/Hz in two bins of 0.5 Hz gives 1 Hz.
+/// let lp = Loop::new(Lti::gain(1.0), Arm::Unity);
+/// let p = pulling_from_psd_bins(&lp, &[1.0, 1.5], &[4.0, 4.0], 0.5);
+/// assert!((p - 1.0).abs() < 1e-12);
+/// ```
+pub fn pulling_from_psd_bins(lp: &Loop, f: &[f64], psd: &[f64], df: f64) -> f64 {
+    if !(df.is_finite() && df > 0.0) {
+        return f64::NAN;
+    }
+    let total: f64 = f
+        .iter()
+        .zip(psd)
+        .filter(|(fk, sk)| **fk >= 0.0 && sk.is_finite())
+        .map(|(&fk, &sk)| lp.controller_closed(fk).norm_sqr() * sk)
+        .filter(|v| v.is_finite())
+        .sum();
+    (total * df).sqrt()
+}
+
 /// Integral over `[f0, f1]` of the power law through `(f0, g0)` and `(f1, g1)`.
 fn power_law_segment(f0: f64, f1: f64, g0: f64, g1: f64) -> f64 {
     if f0 > 0.0 && g0 > 0.0 && g1 > 0.0 {

@@ -60,6 +60,10 @@ impl LpsdConfig {
     }
 }
 
+/// The most LPSD frequencies (`Jdes`) accepted: each one is a pass over the series, so the
+/// cost is about `Jdes * N`.
+pub const MAX_JDES: usize = 100_000;
+
 /// One planned LPSD frequency.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct LpsdBin {
@@ -344,6 +348,16 @@ pub fn lpsd(x: &[f64], fs: f64, cfg: &LpsdConfig) -> Result<Spectrum> {
         return Err(Error::input(
             "overlap",
             format!("{olap}: expected a fraction 0 <= overlap < 1"),
+        ));
+    }
+    if cfg.jdes > MAX_JDES {
+        return Err(Error::input(
+            "lpsd",
+            format!(
+                "Jdes {}: at most {MAX_JDES} frequencies are supported (each costs a pass over \
+                 the series)",
+                cfg.jdes
+            ),
         ));
     }
     if cfg.jdes < 2 || cfg.kdes < 1 || !(cfg.bmin.is_finite() && cfg.bmin > 0.0) {

@@ -22,6 +22,7 @@ mod stitch;
 mod welch;
 mod window;
 
+pub use lpsd::MAX_JDES;
 pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig};
 pub use stitch::{stitch, valid_band, Band, Seam, StitchConfig, Stitched};
 pub use welch::{welch, WelchConfig, WelchPlanner};
@@ -191,12 +192,22 @@ pub fn chi2_quantile_wh(nu: f64, z: f64) -> f64 {
     }
 }
 
-/// Checks a series for the estimators: non-empty and finite.
+/// The lowest sample rate the estimators accept (Hz): one sample in about 30 years.
+pub const MIN_SAMPLE_RATE_HZ: f64 = 1e-9;
+/// The highest sample rate the estimators accept (Hz).
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e12;
+
+/// Checks a series for the estimators: a sample rate within [`MIN_SAMPLE_RATE_HZ`] ..
+/// [`MAX_SAMPLE_RATE_HZ`], non-empty and finite.
 pub(crate) fn check_series(x: &[f64], fs: f64) -> Result<()> {
-    if !(fs.is_finite() && fs > 0.0) {
+    if !(fs.is_finite() && (MIN_SAMPLE_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&fs)) {
         return Err(Error::input(
             "sample rate",
-            format!("{fs} Hz: expected a positive finite sample rate"),
+            format!(
+                "{} Hz: expected a sample rate within {MIN_SAMPLE_RATE_HZ:e} .. \
+                 {MAX_SAMPLE_RATE_HZ:e} Hz",
+                crate::response::grid::show(fs)
+            ),
         ));
     }
     if x.is_empty() {
@@ -209,4 +220,22 @@ pub(crate) fn check_series(x: &[f64], fs: f64) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Checks that a series varies: a constant one (after the mean is removed, nothing is left)
+/// has a zero spectrum, which no log-scale figure can show. `origin` names the series (file
+/// and column) in the error. Callers that plot a spectrum use this; the estimators accept
+/// constant series (their spectrum is exactly zero).
+pub fn check_varies(x: &[f64], origin: &str) -> Result<()> {
+    match x.first() {
+        Some(&v0) if x.iter().all(|&v| v == v0) => Err(Error::input(
+            origin,
+            format!(
+                "the series is constant ({} samples, all {v0}): its spectrum is zero, there is \
+                 nothing to estimate",
+                x.len()
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
