@@ -378,5 +378,35 @@ fn leaf_bound(k: f64, zeros: &[Complex64], poles: &[Complex64], w: f64) -> Optio
         }
         b /= d;
     }
+    if !b.is_finite() || (b == 0.0 && k != 0.0) {
+        // Hundreds of roots overflowed (or underflowed) the running product: pair each
+        // zero's factor with a pole's instead (the plain order above is kept where it works,
+        // so that results stay bit-identical).
+        b = paired_bound(k, zeros, poles, w, c);
+    }
     Some(b)
+}
+
+/// [`leaf_bound`]'s product with each zero's factor paired with a pole's (no overflow for
+/// hundreds of roots); `c` origin roots of each kind cancel.
+fn paired_bound(k: f64, zeros: &[Complex64], poles: &[Complex64], w: f64, c: usize) -> f64 {
+    let mut skip_z = c;
+    let mut zs = zeros.iter().filter(move |z| {
+        if z.norm() == 0.0 && skip_z > 0 {
+            skip_z -= 1;
+            false
+        } else {
+            true
+        }
+    });
+    let mut b = k.abs();
+    let mut skip_p = c;
+    for p in poles {
+        if p.norm() == 0.0 && skip_p > 0 {
+            skip_p -= 1;
+            continue;
+        }
+        b *= zs.next().map_or(1.0, |z| w + z.norm()) / (w - p.norm());
+    }
+    b
 }
