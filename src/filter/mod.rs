@@ -41,10 +41,12 @@ mod bilinear;
 mod decimate;
 mod fir;
 mod section;
+mod spline;
 mod system;
 
 pub use decimate::{Decimator, DecimatorState};
-pub use fir::{kaiser_beta, kaiser_lowpass, kaiser_order};
+pub use fir::{bessel_i0, bessel_i0e, kaiser_beta, kaiser_lowpass, kaiser_order, Fir, KaiserTaper};
+pub use spline::CubicSpline;
 pub use system::{System, SystemState};
 
 use crate::lti::Lti;
@@ -99,17 +101,18 @@ impl Method {
     }
 }
 
-/// One-in-one-out processing (idsp style), e.g. for `(&System, &mut SystemState)` pairs.
+/// One-in-one-out processing (quartiq idsp style): the configuration `self` is immutable and
+/// shared, the mutable state is separate, so one configuration drives any number of runs.
+///
+/// [`System`] implements it; the models step their filters through it (the econ model's
+/// open-loop arm, and the free half of every two-half block of the closed loops).
 pub trait Process {
-    /// Feed one input sample, get one output sample.
-    fn process(&mut self, x: f64) -> f64;
-}
-
-impl Process for (&System, &mut SystemState) {
-    #[inline]
-    fn process(&mut self, x: f64) -> f64 {
-        self.0.step(self.1, x)
-    }
+    /// The per-run mutable state.
+    type State;
+    /// A fresh state (as if the input had been zero forever).
+    fn state(&self) -> Self::State;
+    /// Feeds one input sample `x`, advances `state` and returns the output sample.
+    fn process(&self, state: &mut Self::State, x: f64) -> f64;
 }
 
 /// A rigorous bound on the relative warping error `|H_d(f) / H(f) - 1|` of the discretisation
