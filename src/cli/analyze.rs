@@ -318,9 +318,11 @@ fn summary_text(a: &DesignAnalysis) -> String {
         for q in &p.psd {
             let _ = writeln!(
                 out,
-                "  from a PSD, {:>6} samples/segment ({:.2e} Hz bins): delayed loop {:.2} MHz",
+                "  from a PSD, {:>6} samples/segment ({:.2e} Hz bins): delayed loop {:.2} MHz \
+                 (bin sum), {:.2} MHz (power-law interpolation)",
                 q.nperseg,
                 q.resolution_hz,
+                q.delayed_bin_sum_hz / 1e6,
                 q.delayed_hz / 1e6
             );
         }

@@ -88,6 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut planner = WelchPlanner::new();
     let mut spectra = Vec::with_capacity(traces.len());
     for t in &traces {
+        armlock::spectral::check_varies(&t.x, &t.name)?;
         let s = match method {
             Method::Welch => planner.welch(
                 &t.x,
@@ -342,6 +343,7 @@ fn read_csv(file: &Path, channels: &[String]) -> Result<Vec<(String, Vec<f64>)>>
 fn read_text(file: &Path) -> Result<Vec<f64>> {
     let fname = file.display().to_string();
     let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut x = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let l = line.trim();

@@ -33,7 +33,10 @@
 mod expr;
 mod schema;
 
-pub use expr::{is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_POWER};
+pub use expr::{
+    is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_EXPANDED_ORDER, MAX_EXPANDED_STAGES, MAX_POWER,
+};
+pub use schema::{MAX_Q, MAX_ROOT_HZ, MIN_Q};
 
 use crate::lti::Lti;
 pub use crate::noise::PowerLaw;

@@ -161,7 +161,17 @@ impl<'de> Deserialize<'de> for Root {
 }
 
 /// Parses and validates `text`; `origin` prefixes every error.
+/// The highest root frequency a stage may have (Hz): far above any phasemeter's band; roots
+/// near 1e300 Hz once made the analysis walk for ever.
+pub const MAX_ROOT_HZ: f64 = 1e12;
+/// The range of a complex pair's quality factor `q` (q = 1e-300 once overflowed its roots).
+pub const MIN_Q: f64 = 1e-6;
+/// See [`MIN_Q`].
+pub const MAX_Q: f64 = 1e6;
+
 pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
+    // A byte-order mark (Windows editors) is not part of the TOML.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let raw: RawDesign = toml::from_str(text).map_err(|e| toml_error(e, text, origin))?;
     let v = Validator { origin, text };
 
@@ -186,6 +196,16 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
 
     let link = raw.link;
     v.positive("link.tau_s", link.tau_s)?;
+    let max_tau = crate::response::grid::MAX_TAU_S;
+    if link.tau_s > max_tau {
+        return Err(v.err(
+            "link.tau_s",
+            format!(
+                "{:e} s: expected a round-trip light time of at most {max_tau} s",
+                link.tau_s
+            ),
+        ));
+    }
     v.positive("link.economized.zero_hz", link.economized.zero_hz)?;
     if link.economized.poles_hz.is_empty() {
         return Err(v.err(
@@ -364,6 +384,16 @@ impl Validator<'_> {
         }
     }
 
+    fn root_range(&self, path: &str, f: f64) -> Result<()> {
+        if f > MAX_ROOT_HZ {
+            return Err(self.err(
+                path,
+                format!("{f:e} Hz: expected a root frequency of at most {MAX_ROOT_HZ:e} Hz"),
+            ));
+        }
+        Ok(())
+    }
+
     fn root(&self, path: &str, r: &Root) -> Result<()> {
         match *r {
             Root::Real(f) => {
@@ -374,7 +404,7 @@ impl Validator<'_> {
                         format!("negative frequency {f} Hz: it would put the root at s = +2 pi * {} rad/s, in the right half plane, which is not supported (use f >= 0; 0 Hz is the origin)", -f),
                     ));
                 }
-                Ok(())
+                self.root_range(path, f)
             }
             Root::Pair { f_hz, q } => {
                 let pf = format!("{path}.f_hz");
@@ -385,12 +415,19 @@ impl Validator<'_> {
                         format!("a complex pair needs f_hz > 0 (right-half-plane roots are not supported), found {f_hz}"),
                     ));
                 }
+                self.root_range(&pf, f_hz)?;
                 let pq = format!("{path}.q");
                 self.finite(&pq, q)?;
                 if q <= 0.0 {
                     return Err(self.err(
                         &pq,
                         format!("q must be > 0 (q <= 0 puts the pair on the imaginary axis or in the right half plane, which is not supported), found {q}"),
+                    ));
+                }
+                if !(MIN_Q..=MAX_Q).contains(&q) {
+                    return Err(self.err(
+                        &pq,
+                        format!("{q:e}: expected a quality factor within {MIN_Q:e} .. {MAX_Q:e}"),
                     ));
                 }
                 Ok(())
@@ -512,6 +549,10 @@ impl Validator<'_> {
 
     fn expr(&self, path: &str, text: &str, stages: &BTreeMap<String, Stage>) -> Result<Expr> {
         let e = Expr::parse(text).map_err(|e| self.expr_err(path, &e))?;
+        let order = |n: &str| stages.get(n).map_or(0, stage_order);
+        if let Err(message) = e.check_expanded_order(&order) {
+            return Err(self.err(path, message));
+        }
         for n in e.stage_names() {
             if !stages.contains_key(n) {
                 let known: Vec<&str> = stages.keys().map(String::as_str).collect();
@@ -535,5 +576,22 @@ impl Validator<'_> {
             }
         }
         Ok(e)
+    }
+}
+
+/// A stage's poles plus zeros (a pair counts two).
+fn stage_order(s: &Stage) -> u64 {
+    let zpk = |z: &ZpkStage| -> u64 {
+        z.zeros_hz
+            .iter()
+            .chain(&z.poles_hz)
+            .map(|r| r.roots().len() as u64)
+            .sum()
+    };
+    match s {
+        Stage::Gain { .. } => 0,
+        Stage::Zpk(z) => zpk(z),
+        Stage::Parallel { branches } => branches.iter().map(zpk).sum(),
+        Stage::Differentiator => 1,
     }
 }

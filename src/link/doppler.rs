@@ -41,6 +41,12 @@ pub const SHIPPED_DAY_CSV: &str = include_str!("../../data/grace-2010-07-27-rang
 /// Name of the embedded day in errors and manifests.
 pub const SHIPPED_DAY_NAME: &str = "embedded grace-2010-07-27-range.csv";
 
+/// The most samples the chain makes (span x rate): 20 days at 10 Hz; each sample costs about
+/// 40 bytes across the chain's stages.
+pub const MAX_CHAIN_SAMPLES: u64 = 20_000_000;
+/// The longest FIR the chain accepts (its cost per sample grows with the taps).
+pub const MAX_FIR_TAPS: usize = 8193;
+
 /// Settings of the chain (immutable; one config drives any number of runs).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ChainConfig {
@@ -78,10 +84,10 @@ impl ChainConfig {
         if !(self.rate_hz > 0.0 && self.rate_hz.is_finite()) {
             return bad("rate", format!("{} Hz, expected > 0", self.rate_hz));
         }
-        if self.fir_taps < 3 {
+        if !(3..=MAX_FIR_TAPS).contains(&self.fir_taps) {
             return bad(
                 "fir_taps",
-                format!("{}, expected at least 3", self.fir_taps),
+                format!("{}, expected 3 ..= {MAX_FIR_TAPS}", self.fir_taps),
             );
         }
         if !(self.fir_cutoff_hz > 0.0 && self.fir_cutoff_hz < 0.5 * self.rate_hz) {
@@ -176,6 +182,25 @@ pub fn run_chain(data: RangingData, cfg: &ChainConfig) -> Result<ChainOutput> {
         Kind::Range => midpoint_difference(&data.t_s, &data.values),
         Kind::RangeRate => (data.t_s.clone(), data.values.clone()),
     };
+    if let Some(i) = rate
+        .iter()
+        .position(|v| !(v.abs() < readers::LIGHT_SPEED_M_S))
+    {
+        // Range input: rate i is the difference of records i and i + 1.
+        let (l0, l1) = match data.kind {
+            Kind::Range => (data.lines[i], data.lines[i + 1]),
+            Kind::RangeRate => (data.lines[i], data.lines[i]),
+        };
+        return Err(Error::input(
+            format!("{}:{l1}", data.source),
+            format!(
+                "range rate {:e} m/s between lines {l0} and {l1} is not physical: expected \
+                 |rate| < light speed {} m/s",
+                rate[i],
+                readers::LIGHT_SPEED_M_S
+            ),
+        ));
+    }
     let doppler_knots = doppler_from_rate(&rate, cfg.wavelength_m);
     let fir = Fir::bartlett_lowpass(cfg.fir_taps, cfg.fir_cutoff_hz, cfg.rate_hz);
     // Grid: start + delay must be a whole number of samples, so the filtered output lands on
@@ -194,6 +219,21 @@ pub fn run_chain(data: RangingData, cfg: &ChainConfig) -> Result<ChainOutput> {
     } else {
         dt * ((first / dt - frac - 1e-9).ceil() + frac)
     };
+    // Counted in floating point first: a span of 5e8 s at 10 Hz must be refused before a
+    // single sample is allocated.
+    let n_span = ((last - start) / dt + 1e-9).floor() + 1.0;
+    if n_span > MAX_CHAIN_SAMPLES as f64 {
+        return Err(Error::input(
+            last_line,
+            format!(
+                "the data span {:.6e} s, which at {} Hz is {n_span:.3e} samples, more than the \
+                 {MAX_CHAIN_SAMPLES} the Doppler chain makes: use a shorter span or a lower \
+                 --rate-hz",
+                data.t_s[data.t_s.len() - 1],
+                cfg.rate_hz
+            ),
+        ));
+    }
     let n_grid = if last >= start {
         ((last - start) / dt + 1e-9).floor() as usize + 1
     } else {

@@ -7,7 +7,9 @@ use super::grid::frequency_grid;
 use super::margins::{margins_on_grid, MarginSettings, Margins};
 use super::nyquist::{nyquist, NyquistVerdict};
 use super::poles::{growing_poles, PoleSearch};
-use super::pulling::{pulling_from_psd, pulling_from_series, pulling_from_series_detrended};
+use super::pulling::{
+    pulling_from_psd, pulling_from_psd_bins, pulling_from_series, pulling_from_series_detrended,
+};
 use super::Loop;
 use crate::design::Design;
 use crate::link::DopplerSeries;
@@ -129,8 +131,15 @@ pub struct PsdPulling {
     pub resolution_hz: f64,
     /// Settings in words.
     pub settings: String,
-    /// Pulling of the delayed loop (Hz RMS).
+    /// Pulling of the delayed loop (Hz RMS) by power-law interpolation between the bins from
+    /// the first non-DC bin up ([`super::pulling_from_psd`]): kept for comparison; it loses the
+    /// orbital line's power below and between the first bins (11-14 % low on the shipped day).
     pub delayed_hz: f64,
+    /// Pulling of the delayed loop (Hz RMS) by the plain bin sum
+    /// ([`super::pulling_from_psd_bins`]), which keeps every bin's power (Parseval): the PSD
+    /// estimate to quote. The headline stays [`PullingReport::delayed_hz`] (no spectral
+    /// settings).
+    pub delayed_bin_sum_hz: f64,
 }
 
 /// Doppler pulling estimates (paper eq. 3) of a design from a one-way Doppler series
@@ -164,6 +173,12 @@ pub fn pulling_report_of(sys: &System, day: &DopplerSeries) -> crate::Result<Pul
                      prewhitened above 1 mHz"
                 ),
                 delayed_hz: pulling_from_psd(&lp, &f, &p),
+                delayed_bin_sum_hz: pulling_from_psd_bins(
+                    &lp,
+                    &f,
+                    &p,
+                    1.0 / (nperseg as f64 * day.dt),
+                ),
             })
         })
         .collect::<crate::Result<Vec<_>>>()?;

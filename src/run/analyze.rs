@@ -71,6 +71,8 @@ pub fn analyze(req: &AnalyzeRequest) -> Result<AnalyzeResult> {
         ));
     }
     let (_, system) = resolve_design(&req.design, &req.overrides)?;
+    // The grid's size, the range and tau against their limits, before any grid is made.
+    crate::response::check_grid(g, Some(system.arm().round_trip_s))?;
     let settings = &req.settings;
     let mut a = analyze_system(&system, settings);
     match &req.doppler {

@@ -146,6 +146,11 @@ pub struct SimConfig {
     pub tau_s: f64,
 }
 
+/// The most samples a run may have (duration x rate): 1e11 samples is 11.6 days of the
+/// high-fidelity model at 100 kHz, beyond which a run is more likely a typo
+/// (`--duration 1e30`) than a plan.
+pub const MAX_RUN_SAMPLES: f64 = 1e11;
+
 impl SimConfig {
     /// `model` with master controller `controller` and everything else at the design
     /// sections' defaults (docs/model.md: 100 kHz / 4 kHz, lock at 5 ms, guard 5 GHz,
@@ -216,7 +221,8 @@ impl SimConfig {
         }
     }
 
-    /// Checks the numbers a run depends on (names the offending field).
+    /// Checks the numbers a run depends on (names the offending field), including the run's
+    /// length: at most [`MAX_RUN_SAMPLES`] samples.
     pub fn validate(&self) -> Result<()> {
         let bad = |k: &str, m: String| Err(Error::input(format!("simulation: {k}"), m));
         if !(self.fs.is_finite() && self.fs > 0.0) {
@@ -229,6 +235,18 @@ impl SimConfig {
             return bad(
                 "duration_s",
                 format!("expected a duration >= 0 s, got {}", self.duration_s),
+            );
+        }
+        if self.duration_s * self.fs > MAX_RUN_SAMPLES {
+            return bad(
+                "duration_s",
+                format!(
+                    "{:e} s at {} Hz is {:e} samples, more than the {MAX_RUN_SAMPLES:e} a run may \
+                     have: use a shorter --duration",
+                    self.duration_s,
+                    self.fs,
+                    self.duration_s * self.fs
+                ),
             );
         }
         if self.lock_time_s.is_nan() || self.lock_time_s < 0.0 {

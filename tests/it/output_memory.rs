@@ -13,8 +13,8 @@ struct Counting;
 thread_local! {
     // Const-initialised, no destructor: usable inside the allocator without allocating.
     // Signed: a block allocated on another thread may be freed here.
-    static LIVE: Cell<isize> = const { Cell::new(0) };
-    static PEAK: Cell<isize> = const { Cell::new(0) };
+    pub(crate) static LIVE: Cell<isize> = const { Cell::new(0) };
+    pub(crate) static PEAK: Cell<isize> = const { Cell::new(0) };
 }
 
 unsafe impl GlobalAlloc for Counting {

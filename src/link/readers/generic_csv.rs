@@ -72,6 +72,7 @@ fn classify(name: &str) -> Option<(Role, String)> {
 /// Units come from the names (`time_s`, `range_km`, `range_rate_m_s`, `range [m]`) or from
 /// [`ReadOptions::units`]. Lines starting with `#` are comments.
 pub fn read_generic_csv(text: &str, origin: &str, opts: &ReadOptions) -> Result<RangingData> {
+    let text = super::strip_bom(text);
     let mut it = text
         .lines()
         .enumerate()

@@ -298,6 +298,7 @@ fn parse_flag_string(s: &str) -> Option<u8> {
 
 /// Parses a whole GRACE-FO L1B RL04 ASCII product (header and records).
 pub fn parse_l1b(text: &str, origin: &str) -> Result<L1bFile> {
+    let text = super::strip_bom(text);
     let (header, end) = parse_l1b_header(text, origin)?;
     let nc = header.columns.len();
     let q_i = header.column("qualflg");
@@ -352,6 +353,7 @@ pub fn parse_l1b(text: &str, origin: &str) -> Result<L1bFile> {
 /// Reads an L1B product as ranging data (`biased_range` or `range_rate`, see
 /// [`ReadOptions::l1b_quantity`]), with flag report and optional rejection.
 pub fn read_l1b(text: &str, origin: &str, opts: &ReadOptions) -> Result<RangingData> {
+    let text = super::strip_bom(text);
     let f = parse_l1b(text, origin)?;
     let h = &f.header;
     let need = |name: &str| {

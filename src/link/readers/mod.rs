@@ -14,6 +14,12 @@
 //! was found and what was expected. Times must increase strictly; a step larger than 1.5 times
 //! the median step is a gap (an error: the chain needs uniform data); non-finite numbers and
 //! too-short data are errors too.
+//!
+//! **Limits and repairs** (docs/limits.md): a file above [`MAX_FILE_BYTES`] or with more than
+//! [`MAX_RECORDS`] lines is refused before it is parsed; a UTF-8 byte-order mark is skipped;
+//! a last record with no line end that is shorter than the record before it (a truncated
+//! file) is dropped with a note naming its line; ranges beyond [`MAX_RANGE_M`] and range rates
+//! of light speed or more are errors naming the line and the value.
 
 //!
 //! One file per format ([`shipped_csv`], [`generic_csv`], [`l1b`]) and the civil-date helpers
@@ -33,6 +39,20 @@ pub use time::gps_time_to_iso;
 use crate::{Error, Result};
 use serde::Serialize;
 use std::path::Path;
+
+/// The largest ranging file read (bytes): a month of 1 s records is about 100 MB.
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+/// The most lines a ranging text may have.
+pub const MAX_RECORDS: usize = 10_000_000;
+/// The largest inter-satellite range accepted (m): LISA's arms are 2.5e9 m.
+pub const MAX_RANGE_M: f64 = 1e10;
+/// Light speed (m/s): no range rate reaches it.
+pub const LIGHT_SPEED_M_S: f64 = 299_792_458.0;
+
+/// `text` without a leading UTF-8 byte-order mark (editors on Windows write one).
+pub(super) fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
 
 /// What the value column of a [`RangingData`] holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -186,6 +206,18 @@ pub struct RangingData {
 
 /// Reads a ranging file of any supported format.
 pub fn read_file(path: &Path, opts: &ReadOptions) -> Result<RangingData> {
+    let size = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
+    if size > MAX_FILE_BYTES {
+        return Err(Error::input(
+            path.display().to_string(),
+            format!(
+                "{size} bytes, more than the {MAX_FILE_BYTES} bytes a ranging file may have: \
+                 split it into shorter spans"
+            ),
+        ));
+    }
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let origin = path.display().to_string();
     read_str(&text, &origin, opts)
@@ -193,15 +225,92 @@ pub fn read_file(path: &Path, opts: &ReadOptions) -> Result<RangingData> {
 
 /// Reads ranging data from text; `origin` names it in errors (usually the file name).
 pub fn read_str(text: &str, origin: &str, opts: &ReadOptions) -> Result<RangingData> {
+    let text = strip_bom(text);
+    let lines = text.bytes().filter(|&b| b == b'\n').count() + 1;
+    if lines > MAX_RECORDS {
+        return Err(Error::input(
+            origin,
+            format!(
+                "{lines} lines, more than the {MAX_RECORDS} records a ranging file may have: \
+                 split it into shorter spans"
+            ),
+        ));
+    }
+    let (text, dropped) = match truncated_last(text) {
+        Some((keep, line, prev)) => (
+            keep,
+            Some(format!(
+                "line {line}: the last record has no line end and is shorter than line {prev} \
+                 (a truncated file?): dropped"
+            )),
+        ),
+        None => (text, None),
+    };
     let format = match opts.format {
         Format::Auto => detect(text),
         f => f,
     };
-    match format {
+    let mut data = match format {
         Format::Shipped => read_shipped_csv(text, origin, opts),
         Format::L1b => read_l1b(text, origin, opts),
         _ => read_generic_csv(text, origin, opts),
+    }?;
+    check_values(&data, origin)?;
+    if let Some(note) = dropped {
+        data.report.notes.push(note);
     }
+    Ok(data)
+}
+
+/// A truncated last record: if `text` does not end with a line end and its last data line
+/// has fewer fields than the line before it, or a shorter last field, returns the text
+/// without that line, its line number and the previous line's (1-based).
+fn truncated_last(text: &str) -> Option<(&str, usize, usize)> {
+    if text.is_empty() || text.ends_with('\n') {
+        return None;
+    }
+    let cut = text.rfind('\n')? + 1;
+    let last = text[cut..].trim();
+    if last.is_empty() || last.starts_with('#') {
+        return None;
+    }
+    let before = &text[..cut];
+    let n_last = before.matches('\n').count() + 1;
+    let (i_prev, prev) = before
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .last()?;
+    let fields = |l: &str| -> Vec<String> {
+        l.trim()
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|s| !s.is_empty())
+            .map(str::to_string)
+            .collect()
+    };
+    let (fl, fp) = (fields(last), fields(prev));
+    let short = fl.len() < fp.len()
+        || (fl.len() == fp.len() && fl.last().map(String::len) < fp.last().map(String::len));
+    short.then_some((before, n_last, i_prev + 1))
+}
+
+/// Ranges within [`MAX_RANGE_M`], range rates below light speed, each error naming the line.
+fn check_values(d: &RangingData, origin: &str) -> Result<()> {
+    let (limit, what) = match d.kind {
+        Kind::Range => (MAX_RANGE_M, "range"),
+        Kind::RangeRate => (LIGHT_SPEED_M_S, "range rate"),
+    };
+    if let Some(i) = d.values.iter().position(|v| v.abs() >= limit) {
+        let unit = if d.kind == Kind::Range { "m" } else { "m/s" };
+        return Err(Error::input(
+            format!("{origin}:{}", d.lines[i]),
+            format!(
+                "{what} {:e} {unit} is not physical: expected |{what}| < {limit:e} {unit}",
+                d.values[i]
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn detect(text: &str) -> Format {

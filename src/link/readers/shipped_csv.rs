@@ -1,11 +1,12 @@
 //! The shipped GRACE day's layout: `D/M/YYYY,HH:MM:SS,range_m`, no header (GPS time).
 
 use super::time::{days_from_civil, iso_from_unix};
-use super::{check_times, parse_num, Kind, RangingData, ReadOptions, ReaderReport};
+use super::{check_times, parse_num, strip_bom, Kind, RangingData, ReadOptions, ReaderReport};
 use crate::{Error, Result};
 
 /// Reads the shipped day's layout: `D/M/YYYY,HH:MM:SS,range_m`, no header (GPS time).
 pub fn read_shipped_csv(text: &str, origin: &str, opts: &ReadOptions) -> Result<RangingData> {
+    let text = strip_bom(text);
     let mut t_abs = Vec::new();
     let mut values = Vec::new();
     let mut lines = Vec::new();

@@ -38,34 +38,68 @@ fn int_loop(k: f64) -> Lti {
 
 #[test]
 fn poles_of_overflowing_designs_are_a_diagnostic_not_a_panic() {
-    // Each of these once panicked (index out of bounds) in the pole search.
-    let cases = [
-        ("G1 * G5", "type = \"gain\"\nk = 1e300"),
-        (
-            "G1 * G5",
-            "type = \"zpk\"\nk = 1.0\npoles_hz = [1e300, 1e300]",
-        ),
-        (
-            "G1 * G5",
-            "type = \"zpk\"\nk = 1e6\npoles_hz = [{ f_hz = 1.0, q = 1e-300 }]",
-        ),
-        (
-            "G1 * G5",
-            "type = \"zpk\"\nk = 1e300\nzeros_hz = [1e300, 1e300]\npoles_hz = [1e-300]",
-        ),
+    // Each of these once panicked (index out of bounds) in the pole search. The design now
+    // refuses roots above 1e12 Hz and q outside 1e-6..1e6 (see the test below), so those
+    // loops are built directly; a gain of 1e300 is still a legal design.
+    let hz = |f: f64| C::new(-2.0 * std::f64::consts::PI * f, 0.0);
+    let ac = || Lti::Zpk {
+        k: 1.0,
+        zeros: vec![C::new(0.0, 0.0)],
+        poles: vec![hz(1e-3)],
+    };
+    let loops = [
+        Lti::Product(vec![Lti::gain(1e300), ac()]),
+        Lti::Product(vec![
+            Lti::Zpk {
+                k: 1.0,
+                zeros: vec![],
+                poles: vec![hz(1e300), hz(1e300)],
+            },
+            ac(),
+        ]),
+        // q = 1e-300: the pair's roots at -w0/(2q) overflow to -inf and 0.
+        Lti::Product(vec![
+            Lti::Zpk {
+                k: 1e6,
+                zeros: vec![],
+                poles: vec![C::new(f64::NEG_INFINITY, 0.0), C::new(-0.0, 0.0)],
+            },
+            ac(),
+        ]),
+        Lti::Product(vec![
+            Lti::Zpk {
+                k: 1e300,
+                zeros: vec![hz(1e300), hz(1e300)],
+                poles: vec![hz(1e-300)],
+            },
+            ac(),
+        ]),
     ];
-    for (expr, stage) in cases {
-        let d = design(expr, stage).unwrap();
-        let a = analyze_design(&d, &MarginSettings::default());
-        let ps = &a.delayed.growing_poles;
+    for (i, g) in loops.into_iter().enumerate() {
+        let lp = Loop::arm_locking(g, 1.5e-3);
+        let t = Instant::now();
+        let ps = growing_poles(&lp, 6);
+        let _ = nyquist(
+            &lp,
+            &frequency_grid(&GridSettings::default(), &lp.nulls(1e5)),
+        );
+        assert!(
+            t.elapsed().as_secs_f64() < 60.0,
+            "case {i}: {:?}",
+            t.elapsed()
+        );
         // Whatever was found is a root of the exact equation with Re s > 0.
         for p in &ps.poles {
-            assert!(p.re > 0.0 && p.residual < 1e-6, "{stage}: {p:?}");
+            assert!(p.re > 0.0 && p.residual < 1e-6, "case {i}: {p:?}");
         }
         if let Some(msg) = &ps.diagnostic {
             assert!(msg.starts_with("cannot name poles"), "{msg}");
         }
     }
+    // Through the design and the whole analysis.
+    let d = design("G1 * G5", "type = \"gain\"\nk = 1e300").unwrap();
+    let a = analyze_design(&d, &MarginSettings::default());
+    assert!(a.delayed.growing_poles.poles.iter().all(|p| p.re > 0.0));
 }
 
 #[test]
@@ -350,4 +384,194 @@ fn spectral_inputs_outside_the_limits_are_named() {
         "{e}"
     );
     check_varies(&x, "x").unwrap();
+}
+
+// ---- item 2: the Doppler chain's allocations ----------------------------------------------
+
+use armlock::link::doppler::{
+    run_chain, ChainConfig, MAX_CHAIN_SAMPLES, MAX_FIR_TAPS, SHIPPED_DAY_CSV,
+};
+use armlock::link::readers::{read_file, read_str, Format, ReadOptions, MAX_FILE_BYTES};
+
+fn csv_opts() -> ReadOptions {
+    ReadOptions {
+        format: Format::Csv,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn long_spans_and_high_rates_are_refused_before_allocating() {
+    // Six records 1e8 s apart: 5e9 samples at 10 Hz (40 GB) were once asked for.
+    let text = "time_s,range_m\n0,1e5\n1e8,1e5\n2e8,1e5\n3e8,1e5\n4e8,1e5\n5e8,1e5\n";
+    let data = read_str(text, "six.csv", &csv_opts()).unwrap();
+    let t = Instant::now();
+    let e = run_chain(data, &ChainConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(t.elapsed().as_secs_f64() < 1.0);
+    assert!(e.starts_with("six.csv:7"), "{e}");
+    assert!(e.contains(&MAX_CHAIN_SAMPLES.to_string()), "{e}");
+    // The shipped day at 1 MHz: 8.6e10 samples.
+    let day = read_str(SHIPPED_DAY_CSV, "day.csv", &ReadOptions::default()).unwrap();
+    let cfg = ChainConfig {
+        rate_hz: 1e6,
+        ..Default::default()
+    };
+    let e = run_chain(day.clone(), &cfg).unwrap_err().to_string();
+    assert!(e.contains("1000000 Hz") && e.contains("--rate-hz"), "{e}");
+    // FIR taps beyond the limit.
+    let cfg = ChainConfig {
+        fir_taps: 100_000_000,
+        ..Default::default()
+    };
+    let e = run_chain(day, &cfg).unwrap_err().to_string();
+    assert!(
+        e.contains("fir_taps") && e.contains(&MAX_FIR_TAPS.to_string()),
+        "{e}"
+    );
+}
+
+#[test]
+fn oversized_ranging_files_are_refused_by_size() {
+    // A sparse file above the limit: refused from its size, never read.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("huge.csv");
+    let f = std::fs::File::create(&p).unwrap();
+    f.set_len(MAX_FILE_BYTES + 1).unwrap();
+    let e = read_file(&p, &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("huge.csv") && e.contains(&MAX_FILE_BYTES.to_string()),
+        "{e}"
+    );
+}
+
+// ---- item 7: run lengths -----------------------------------------------------------------
+
+#[test]
+fn absurd_durations_are_refused() {
+    use armlock::sim::config::MAX_RUN_SAMPLES;
+    let d = Design::preset("grace-fo").unwrap();
+    let c = armlock::sim::SimConfig::from_design(&d, armlock::sim::Model::Econ, 1e30, 1).unwrap();
+    let e = c.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("duration_s") && e.contains(&format!("{MAX_RUN_SAMPLES:e}")),
+        "{e}"
+    );
+    // A legal one still validates.
+    let c = armlock::sim::SimConfig::from_design(&d, armlock::sim::Model::Econ, 100.0, 1).unwrap();
+    c.validate().unwrap();
+}
+
+// ---- item 15: a truncated last record ----------------------------------------------------
+
+#[test]
+fn a_truncated_last_record_is_dropped_with_a_note() {
+    let full = SHIPPED_DAY_CSV.trim_end();
+    let n_lines = full.lines().count();
+    // Cut the last record in the middle of its range value, as a copy cut short would.
+    let last = full.lines().last().unwrap();
+    let cut = full.len() - last.len() + last.rfind(',').unwrap() + 4;
+    let truncated = &full[..cut];
+    let without = &full[..full.len() - last.len()];
+    let o = ReadOptions::default();
+    let a = read_str(truncated, "cut.csv", &o).unwrap();
+    let b = read_str(without, "cut.csv", &o).unwrap();
+    assert_eq!(a.values, b.values);
+    assert_eq!(a.t_s, b.t_s);
+    let note = a
+        .report
+        .notes
+        .iter()
+        .find(|n| n.contains("truncated"))
+        .unwrap();
+    assert!(note.starts_with(&format!("line {n_lines}:")), "{note}");
+    // The complete file without a final newline keeps its last record.
+    let c = read_str(full, "full.csv", &o).unwrap();
+    assert_eq!(c.values.len(), b.values.len() + 1);
+    assert!(c.report.notes.iter().all(|n| !n.contains("truncated")));
+    // A generic CSV whose last record lost a field.
+    let text = "time_s,range_m\n0,100.5\n1,100.6\n2,100.7\n3,100.8\n4,100.9\n5";
+    let d = read_str(text, "g.csv", &csv_opts()).unwrap();
+    assert_eq!(d.values.len(), 5);
+}
+
+// ---- item 16: byte-order marks -----------------------------------------------------------
+
+#[test]
+fn a_byte_order_mark_is_skipped_by_every_reader() {
+    let kbr = include_str!("../../fixtures/doppler/KBR1B_2023-06-01_Y_04.txt");
+    let csv = "time_s,range_m\n0,100.5\n1,100.6\n2,100.7\n3,100.8\n4,100.9\n";
+    for (text, name) in [(SHIPPED_DAY_CSV, "day"), (csv, "csv"), (kbr, "kbr")] {
+        let plain = read_str(text, name, &ReadOptions::default()).unwrap();
+        let bom = read_str(&format!("\u{feff}{text}"), name, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(plain.values, bom.values, "{name}");
+        assert_eq!(plain.report.format, bom.report.format, "{name}");
+    }
+    let d = Design::preset("grace-fo").unwrap();
+    let b = Design::from_toml_str(&format!("\u{feff}{}", d.source_text), "bom.toml").unwrap();
+    assert_eq!(b.controller, d.controller);
+}
+
+// ---- item 17: finite but absurd values ---------------------------------------------------
+
+#[test]
+fn unphysical_ranges_and_rates_name_the_line_and_value() {
+    let text = "time_s,range_m\n0,1e5\n1,1e5\n2,1e300\n3,1e5\n4,1e5\n";
+    let e = read_str(text, "r.csv", &csv_opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("r.csv:4") && e.contains("1e300"), "{e}");
+    let text = "time_s,range_rate_m_s\n0,1\n1,1\n2,3e8\n3,1\n4,1\n";
+    let e = read_str(text, "v.csv", &csv_opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("v.csv:4") && e.contains("range rate"), "{e}");
+    // Ranges each legal, but a jump of 1e9 m in 1 s is faster than light.
+    let text = "time_s,range_m\n0,1e5\n1,1e5\n2,1e9\n3,1e9\n4,1e9\n5,1e9\n";
+    let data = read_str(text, "j.csv", &csv_opts()).unwrap();
+    let e = run_chain(data, &ChainConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("j.csv:4") && e.contains("light speed"), "{e}");
+}
+
+#[test]
+fn unphysical_design_values_name_the_key() {
+    let e = design("G1 * G5", "type = \"zpk\"\npoles_hz = [1e300]")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("stages.G1.poles_hz[0]") && e.contains("1e300"),
+        "{e}"
+    );
+    let e = design(
+        "G1 * G5",
+        "type = \"zpk\"\npoles_hz = [{ f_hz = 1.0, q = 1e-300 }]",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains(".q") && e.contains("1e-300"), "{e}");
+    let text = format!(
+        "controller = \"G1 * G5\"\n[link]\ntau_s = 1e6\n[stages.G1]\ntype = \"gain\"\nk = 1.0\n{PRESET_TAIL}"
+    );
+    let e = Design::from_toml_str(&text, "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("link.tau_s") && e.contains("1000"), "{e}");
+    // 2001 poles once expanded: G1 has 23 poles, 87 copies.
+    let poles = vec!["1.0"; 23].join(", ");
+    let e = design(
+        "(G1^29)^3 * G5",
+        &format!("type = \"zpk\"\npoles_hz = [{poles}]"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("controller") && e.contains("2003 poles and zeros"),
+        "{e}"
+    );
 }
