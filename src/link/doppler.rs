@@ -184,7 +184,7 @@ pub fn run_chain(data: RangingData, cfg: &ChainConfig) -> Result<ChainOutput> {
     };
     if let Some(i) = rate
         .iter()
-        .position(|v| !(v.abs() < readers::LIGHT_SPEED_M_S))
+        .position(|v| v.is_nan() || v.abs() >= readers::LIGHT_SPEED_M_S)
     {
         // Range input: rate i is the difference of records i and i + 1.
         let (l0, l1) = match data.kind {

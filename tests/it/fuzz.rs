@@ -260,3 +260,11 @@ proptest! {
         }
     }
 }
+
+/// The budget check can fail: a 100 MB allocation inside `peak_of` is seen.
+#[test]
+fn the_heap_counter_sees_a_large_allocation() {
+    let (v, peak) = peak_of(|| vec![1u8; 100 << 20]);
+    assert_eq!(v.len(), 100 << 20);
+    assert!(peak > HEAP_BUDGET, "{peak}");
+}
