@@ -492,10 +492,12 @@ fn a_truncated_last_record_is_dropped_with_a_note() {
     let c = read_str(full, "full.csv", &o).unwrap();
     assert_eq!(c.values.len(), b.values.len() + 1);
     assert!(c.report.notes.iter().all(|n| !n.contains("truncated")));
-    // A generic CSV whose last record lost a field.
+    // A generic CSV whose last record lost a field: rejected, naming the line.
     let text = "time_s,range_m\n0,100.5\n1,100.6\n2,100.7\n3,100.8\n4,100.9\n5";
-    let d = read_str(text, "g.csv", &csv_opts()).unwrap();
-    assert_eq!(d.values.len(), 5);
+    let e = read_str(text, "g.csv", &csv_opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("g.csv:7") && e.contains("fields"), "{e}");
 }
 
 // ---- item 16: byte-order marks -----------------------------------------------------------

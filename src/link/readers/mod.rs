@@ -236,28 +236,30 @@ pub fn read_str(text: &str, origin: &str, opts: &ReadOptions) -> Result<RangingD
             ),
         ));
     }
-    let (text, dropped) = match truncated_last(text) {
-        Some((keep, line, prev)) => (
-            keep,
-            Some(format!(
-                "line {line}: the last record has no line end and is shorter than line {prev} \
-                 (a truncated file?): dropped"
-            )),
-        ),
-        None => (text, None),
-    };
     let format = match opts.format {
         Format::Auto => detect(text),
         f => f,
     };
-    let mut data = match format {
-        Format::Shipped => read_shipped_csv(text, origin, opts),
-        Format::L1b => read_l1b(text, origin, opts),
-        _ => read_generic_csv(text, origin, opts),
-    }?;
-    check_values(&data, origin)?;
-    if let Some(note) = dropped {
-        data.report.notes.push(note);
+    let read = |text: &str| -> Result<RangingData> {
+        let data = match format {
+            Format::Shipped => read_shipped_csv(text, origin, opts),
+            Format::L1b => read_l1b(text, origin, opts),
+            _ => read_generic_csv(text, origin, opts),
+        }?;
+        check_values(&data, origin)?;
+        Ok(data)
+    };
+    // A file that fails names its own line (a last record missing fields is rejected there);
+    // one that reads but whose last record looks cut short is read again without it.
+    let data = read(text)?;
+    if let Some((keep, line, prev)) = truncated_last(text) {
+        if let Ok(mut d) = read(keep) {
+            d.report.notes.push(format!(
+                "line {line}: the last record has no line end and is shorter than line {prev} \
+                 (a truncated file?): dropped"
+            ));
+            return Ok(d);
+        }
     }
     Ok(data)
 }
