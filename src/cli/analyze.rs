@@ -217,7 +217,10 @@ fn verdict_line(r: &LoopReport) -> String {
                 "UNSTABLE (Nyquist: {} encirclements of -1; growing poles: {})",
                 v.encirclements,
                 if poles.is_empty() {
-                    "none found".to_string()
+                    r.growing_poles
+                        .diagnostic
+                        .clone()
+                        .unwrap_or_else(|| "none found".to_string())
                 } else {
                     poles.join("; ")
                 }
@@ -549,9 +552,11 @@ fn detail_text(a: &DesignAnalysis) -> String {
         for q in &p.psd {
             let _ = writeln!(
                 out,
-                "  from a Welch PSD, {:>6} samples/segment ({:.2e} Hz resolution): {:.2} MHz",
+                "  from a PSD, {:>6} samples/segment ({:.2e} Hz bins): delayed loop {:.2} MHz \
+                 (bin sum), {:.2} MHz (power-law interpolation)",
                 q.nperseg,
                 q.resolution_hz,
+                q.delayed_bin_sum_hz / 1e6,
                 q.delayed_hz / 1e6
             );
         }

@@ -34,8 +34,11 @@ mod expr;
 pub mod overrides;
 mod schema;
 
-pub use expr::{is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_POWER};
+pub use expr::{
+    is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_EXPANDED_ORDER, MAX_EXPANDED_STAGES, MAX_POWER,
+};
 pub use overrides::{parse_assignment, Override};
+pub use schema::{MAX_Q, MAX_ROOT_HZ, MIN_Q};
 
 use crate::lti::Lti;
 pub use crate::noise::PowerLaw;

@@ -15,6 +15,8 @@ mod doppler_cli;
 mod figures;
 mod filter_decimate;
 mod filter_discretise;
+mod fuzz;
+mod hardening;
 mod lisa_core;
 mod noise_sources;
 mod output_ensemble;
