@@ -3,7 +3,12 @@
 //! Every error says *where* (a file, a line, a key, a column) and *what was expected*.
 //! The binary maps [`Error::Input`] and [`Error::Io`] to exit code 2 (bad input) and
 //! [`Error::Failed`] to exit code 1 (a run that started and then failed, e.g. diverged).
+//!
+//! Messages often quote input files; `Display` writes any control character in them (NUL,
+//! ESC, ...) as a visible `\u{..}` escape ([`crate::io::sanitize`]), so a hostile file
+//! cannot send raw control sequences to the terminal.
 
+use crate::io::sanitize;
 use std::path::{Path, PathBuf};
 
 /// The crate's error type.
@@ -11,10 +16,10 @@ use std::path::{Path, PathBuf};
 pub enum Error {
     /// Bad input: `origin` names the file and line/key/column (e.g. `"my.toml: stages.G1.poles[0]"`,
     /// `"range.csv:12"`), `message` says what was found and what was expected.
-    #[error("{origin}: {message}")]
+    #[error("{}: {}", sanitize(origin), sanitize(message))]
     Input { origin: String, message: String },
     /// A file could not be read or written.
-    #[error("{}: {err}", path.display())]
+    #[error("{}: {}", sanitize(&path.display().to_string()), sanitize(&err.to_string()))]
     Io {
         path: PathBuf,
         // Not named `source` (thiserror would make it the error's source): the message
@@ -22,7 +27,7 @@ pub enum Error {
         err: std::io::Error,
     },
     /// A computation or run that started and could not finish (e.g. a loop that diverged).
-    #[error("{0}")]
+    #[error("{}", sanitize(.0))]
     Failed(String),
 }
 

@@ -20,6 +20,7 @@
 pub mod design;
 pub mod error;
 pub mod filter;
+pub mod io;
 pub mod link;
 pub mod lti;
 pub mod noise;

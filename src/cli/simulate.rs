@@ -94,6 +94,10 @@ pub struct Args {
     /// Guard range on the lasers' frequency, Hz [default: the design's, 5 GHz].
     #[arg(long, value_name = "HZ", value_parser = positive, allow_hyphen_values = true)]
     pub guard: Option<f64>,
+    /// Replace a previous run in --out (only the files it lists) and allow outputs over
+    /// the size limit.
+    #[arg(long)]
+    pub force: bool,
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -123,18 +127,20 @@ fn save_rate_arg(s: &str) -> Result<SaveRate, String> {
         .map_err(|_| format!("expected a rate in Hz or 'full', got '{s}'"))
 }
 
-/// Set by the first Ctrl-C; the models check it once per block.
+/// Set by the first Ctrl-C, SIGTERM or SIGHUP; the models check it once per block.
 static STOP: AtomicBool = AtomicBool::new(false);
 
 fn install_ctrlc() {
-    // A second Ctrl-C aborts hard (the column files in parts/ stay valid up to the last
-    // checkpoint, the manifest says `running`).
+    // The `termination` feature routes SIGTERM and SIGHUP here too, so `kill` or a closed
+    // terminal also ends with a readable partial run flagged `interrupted`. A second
+    // signal aborts hard (the column files in parts/ stay valid up to the last checkpoint,
+    // the manifest says `running`).
     let _ = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
             eprintln!("\nsecond interrupt: aborting now");
             std::process::exit(130);
         }
-        eprintln!("\ninterrupt: stopping and saving what was simulated (Ctrl-C again aborts)");
+        eprintln!("\ninterrupt: stopping and saving what was simulated (a second signal aborts)");
     });
 }
 
@@ -170,6 +176,7 @@ fn request(args: &Args) -> SimulateRequest {
         },
         csv: args.csv,
         out: args.out.clone(),
+        force: args.force,
         command_line: std::env::args().collect(),
     }
 }
@@ -181,6 +188,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Ok(Some(w)) => eprintln!("{w}"),
         Ok(None) => {}
         Err(e) => eprintln!("warning: could not judge the loop's stability: {e}"),
+    }
+    if matches!(args.save_rate, Some(SaveRate::Full)) {
+        let gb = plan.estimated_bytes() / 1e9;
+        eprintln!("--save-rate full: the output will be about {gb:.2} GB");
+        if plan.estimated_bytes() > run::SIZE_WARN_BYTES {
+            eprintln!("warning: more than 1 GB of output; a lower --save-rate keeps it small");
+        }
     }
     install_ctrlc();
     match &args.seeds {

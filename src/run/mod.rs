@@ -17,7 +17,7 @@ pub mod simulate;
 pub use analyze::{analyze, AnalyzeRequest, AnalyzeResult};
 pub use simulate::{
     plan, simulate, simulate_in_memory, MemoryRun, RunSummary, SaveRate, SeedRun, Seeds,
-    SimulatePlan, SimulateRequest,
+    SimulatePlan, SimulateRequest, SIZE_LIMIT_BYTES, SIZE_WARN_BYTES,
 };
 
 use crate::design::Design;

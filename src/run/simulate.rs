@@ -3,8 +3,8 @@
 
 use super::{resolve_design, DesignSource, DopplerSource};
 use crate::sim::output::{
-    run_ensemble, DesignInfo, DopplerInfo, Downsample, EnsembleManifest, Manifest, RunInfo,
-    RunWriter, Saver, WriterOptions,
+    clear_previous, run_ensemble, DesignInfo, DirLock, DopplerInfo, Downsample, EnsembleManifest,
+    Manifest, RunInfo, RunWriter, Saver, WriterOptions,
 };
 use crate::sim::sink::{ColumnSink, Control, Frame, FrameSink, Outcome};
 use crate::sim::{DopplerInput, Model, Simulation, Sources};
@@ -84,6 +84,9 @@ pub struct SimulateRequest {
     pub csv: bool,
     /// Output folder ([`simulate()`] only).
     pub out: PathBuf,
+    /// Replace a previous run in the output folder (its files only), and allow outputs
+    /// larger than [`SIZE_LIMIT_BYTES`].
+    pub force: bool,
     /// The command line recorded in the manifest (empty for a library call).
     pub command_line: Vec<String>,
 }
@@ -107,10 +110,17 @@ impl Default for SimulateRequest {
             save_rate: SaveRate::Auto,
             csv: false,
             out: PathBuf::from("armlock-sim"),
+            force: false,
             command_line: Vec::new(),
         }
     }
 }
+
+/// Largest estimated output of a request (all seeds, bytes) run without `force`.
+pub const SIZE_LIMIT_BYTES: f64 = 20e9;
+
+/// Estimated outputs above this size (bytes) deserve a warning.
+pub const SIZE_WARN_BYTES: f64 = 1e9;
 
 /// A request made runnable: the system, the discretised simulation, the manifest's run
 /// info. Running it any number of times gives the same output for the same seed.
@@ -128,6 +138,10 @@ pub struct SimulatePlan {
     pub csv: bool,
     /// The seeds of the request.
     pub seeds: Seeds,
+    /// Replace a previous run in the output folder.
+    pub force: bool,
+    /// Frame indices of the channels the model does not have (not saved).
+    pub absent: &'static [usize],
 }
 
 /// Resolves a request: design, switches, Doppler, save rate (checked before anything runs
@@ -194,7 +208,23 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
         SaveRate::Auto if model == Model::Hifi && duration <= 10.0 => None,
         SaveRate::Auto => Some(10.0),
     };
-    Saver::new(cfg.fs, save_rate_hz)?;
+    let saver = Saver::new(cfg.fs, save_rate_hz)?;
+    check_duration(duration, &saver, cfg.fs, cfg.lock_time_s)?;
+    let absent = crate::sim::model_entry(model).absent;
+    let saved_cols = crate::sim::sink::NCHAN - absent.len() + 1;
+    let bytes = estimate_bytes(duration, saver.rate_out(cfg.fs), saved_cols, req.csv)
+        * req.seeds.list().len() as f64;
+    if bytes > SIZE_LIMIT_BYTES && !req.force {
+        return Err(Error::input(
+            "--save-rate",
+            format!(
+                "the run would write about {:.1} GB (limit {:.0} GB without --force): \
+                 save at a lower rate, shorten --duration, or add --force",
+                bytes / 1e9,
+                SIZE_LIMIT_BYTES / 1e9
+            ),
+        ));
+    }
     let sim = Simulation::new(&cfg)?;
     let info = RunInfo {
         command_line: req.command_line.clone(),
@@ -218,7 +248,43 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
         save_rate_hz,
         csv: req.csv,
         seeds: req.seeds.clone(),
+        force: req.force,
+        absent,
     })
+}
+
+/// An error naming `--duration` unless a run of `duration` s saves at least one sample
+/// past the decimator's warm-up and gets past the lock time.
+fn check_duration(duration: f64, saver: &Saver, fs: f64, lock_s: f64) -> Result<()> {
+    let rate = saver.rate_out(fs);
+    let min = saver.delay_s() + 1.0 / rate;
+    if duration < min {
+        return Err(Error::input(
+            "--duration",
+            format!(
+                "{duration} s saves no sample at {rate} Hz (after the decimator's {:.3} s \
+                 delay): the minimum is {min} s",
+                saver.delay_s()
+            ),
+        ));
+    }
+    if lock_s.is_finite() && duration <= lock_s {
+        return Err(Error::input(
+            "--duration",
+            format!(
+                "{duration} s ends before the loop locks at {lock_s} s: the minimum is more \
+                 than {lock_s} s"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Bytes one seed's run writes: `cols` float64 columns at `rate` Hz for `duration` s (and
+/// about 24 bytes per value of `run.csv`).
+fn estimate_bytes(duration: f64, rate: f64, cols: usize, csv: bool) -> f64 {
+    let per_sample = cols as f64 * if csv { 8.0 + 24.0 } else { 8.0 };
+    duration * rate * per_sample
 }
 
 /// One seed's run in a [`RunSummary`].
@@ -259,6 +325,14 @@ impl SimulatePlan {
         self.system.stability_warning(self.sim.config().model)
     }
 
+    /// The estimated size of the request's output (all seeds), bytes.
+    pub fn estimated_bytes(&self) -> f64 {
+        let cols = crate::sim::sink::NCHAN - self.absent.len() + 1;
+        let rate = self.save_rate_hz.unwrap_or(self.info.sample_rate_hz);
+        estimate_bytes(self.info.duration_requested_s, rate, cols, self.csv)
+            * self.seeds.list().len() as f64
+    }
+
     /// Simulation samples per seed.
     pub fn samples_per_seed(&self) -> u64 {
         self.sim.config().samples()
@@ -270,8 +344,12 @@ impl SimulatePlan {
     }
 
     /// Runs one seed into `dir` (a `run.npz`, `manifest.json`, maybe `run.csv`). The
-    /// output depends only on the seed and the plan.
+    /// output depends only on the seed and the plan. `dir` is locked for the run (another
+    /// process writing there is an error) and must not hold a previous run unless the
+    /// plan's `force` is set (then the previous run's files are removed first).
     pub fn run_seed(&self, seed: u64, dir: &Path, ctl: Control) -> Result<Manifest> {
+        let _lock = DirLock::acquire(dir)?;
+        clear_previous(dir, self.force)?;
         let saver = Saver::new(self.info.sample_rate_hz, self.save_rate_hz)?;
         let info = RunInfo {
             seed,
@@ -281,7 +359,9 @@ impl SimulatePlan {
             csv: self.csv,
             ..Default::default()
         };
-        let mut w = RunWriter::create(dir, info, saver, opts)?;
+        const CHANNELS: crate::sim::sink::ChannelSet<{ crate::sim::sink::NCHAN }> =
+            crate::sim::sink::grace_channels(&[0]);
+        let mut w = RunWriter::create_without(dir, info, saver, opts, &CHANNELS, self.absent)?;
         let result = self.sim.run(seed, &mut w, ctl);
         w.finish(&result)
     }
@@ -317,6 +397,8 @@ impl SimulatePlan {
                 })
             }
             Seeds::Ensemble(seeds) => {
+                let _lock = DirLock::acquire(out)?;
+                clear_previous(out, self.force)?;
                 let ens = self.run_ensemble(seeds, out, ctl)?;
                 let runs = ens
                     .runs

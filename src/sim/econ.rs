@@ -6,7 +6,8 @@
 //! stage 3; after lock `error = beat - hold`, `hold = -2 D(t_l)`. The loop through the
 //! feed-throughs of `T_econ` and `G_econ` is solved exactly each sample.
 //!
-//! Channels: `repeater` and `beat_repeater` have no meaning here and are **NaN**;
+//! Channels: `repeater` and `beat_repeater` have no meaning here: NaN in the frames and
+//! not saved ([`SimModel::ABSENT`]);
 //! `doppler` is the round-trip Doppler `2 D(t)`; `error` before the lock is the beat note.
 
 use super::block::Block;
@@ -69,9 +70,10 @@ impl Econ {
 
 impl SimModel<NCHAN> for Econ {
     type State = EconState;
-    // The repeater channels are NaN here (issue 14 item 18). A model may declare any width,
-    // so econ could drop them (a 6-channel set); not done yet because run.npz would change.
+    // The frame keeps the GRACE-FO width (one sink type for both models); the repeater
+    // channels it lacks are declared absent, so run files leave them out.
     const CHANNELS: ChannelSet<NCHAN> = grace_channels(&[ch::MASTER]);
+    const ABSENT: &'static [usize] = &[ch::REPEATER, ch::BEAT_REPEATER];
 
     fn state(&self, seed: u64) -> EconState {
         EconState {

@@ -58,6 +58,9 @@ pub trait SimModel<const N: usize> {
     type State;
     /// The channels of the frames [`SimModel::tick`] returns, and which are guarded lasers.
     const CHANNELS: ChannelSet<N>;
+    /// Indices of channels in the frame the model does not have (filled with NaN): not
+    /// saved to a run's files.
+    const ABSENT: &'static [usize] = &[];
     /// A fresh state for noise seed `seed`.
     fn state(&self, seed: u64) -> Self::State;
     /// The Doppler the master beat note holds at the coming sample, given the one-way
@@ -81,6 +84,8 @@ pub struct ModelEntry {
     pub channels: &'static [&'static str],
     /// The units of its channels.
     pub units: &'static [&'static str],
+    /// Indices of the channels it does not have ([`SimModel::ABSENT`]).
+    pub absent: &'static [usize],
 }
 
 /// Declares the registered models (one line each: variant of [`Model`], type, name,
@@ -117,6 +122,7 @@ macro_rules! registry {
                 summary: $summary,
                 channels: &<$ty as SimModel<NCHAN>>::CHANNELS.names,
                 units: &<$ty as SimModel<NCHAN>>::CHANNELS.units,
+                absent: <$ty as SimModel<NCHAN>>::ABSENT,
             },)*
         ];
     };

@@ -107,6 +107,10 @@ pub struct Manifest {
     /// `running`, `complete`, `partial: interrupted at t = ... s`,
     /// `partial: diverged at t = ... s (...)` or `partial: failed: ...`.
     pub status: String,
+    /// A diverged run: how many of the saved samples lie after the divergence (the
+    /// decimator's held samples are flushed at the end, holding the last frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples_after_divergence: Option<u64>,
 }
 
 impl Manifest {
@@ -125,13 +129,37 @@ impl Manifest {
     pub fn write_atomic(&self, path: &Path) -> Result<()> {
         write_json_atomic(path, self)
     }
+
+    /// The last write of a run: atomically, or, if that fails (a full disk has no room
+    /// for a second copy), in place, so the manifest still says how the run ended. The
+    /// error is the atomic write's if both fail.
+    pub fn write_final(&self, path: &Path) -> Result<()> {
+        let first = match self.write_atomic(path) {
+            Ok(()) => return Ok(()),
+            Err(e) => e,
+        };
+        crate::io::refuse_symlink(path)?;
+        let text = json_text(path, self)?;
+        // Truncating first frees the old copy's blocks for the new one.
+        let in_place = std::fs::OpenOptions::new()
+            .write(true)
+            .truncate(true)
+            .open(path)
+            .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()));
+        match in_place {
+            Ok(()) => Ok(()),
+            Err(_) => Err(first),
+        }
+    }
 }
 
 /// Writes any serialisable value as pretty JSON to `path` atomically.
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let tmp = path.with_extension("json.tmp");
-    let text = serde_json::to_string_pretty(value)
-        .map_err(|e| Error::failed(format!("serialising {}: {e}", path.display())))?;
-    std::fs::write(&tmp, text + "\n").map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::io::write_bytes_atomic(path, json_text(path, value)?)
+}
+
+fn json_text<T: Serialize>(path: &Path, value: &T) -> Result<String> {
+    serde_json::to_string_pretty(value)
+        .map(|t| t + "\n")
+        .map_err(|e| Error::failed(format!("serialising {}: {e}", path.display())))
 }

@@ -32,12 +32,16 @@
 //! # Ok(()) }
 //! ```
 
+mod downsample;
 mod ensemble;
+mod guard;
 mod manifest;
 mod npy;
 mod read;
 
+pub use downsample::{Decimate, Downsample, FullRate, Saver};
 pub use ensemble::{parse_seeds, run_ensemble, seed_dir, EnsembleEntry, EnsembleManifest};
+pub use guard::{clear_previous, previous_run_files, DirLock, LOCK_FILE};
 pub use manifest::{
     write_json_atomic, ChannelInfo, DesignInfo, DopplerInfo, Manifest, MasterStats, RunInfo,
 };
@@ -60,164 +64,6 @@ pub const BLOCK: usize = 8192;
 
 /// Input samples between looks at the wall clock (for checkpoints); a power of two.
 const TICK: u64 = 1 << 18;
-
-/// A streaming rate reducer for `N`-channel frames: the writer's anti-alias stage.
-///
-/// Implementations keep their state inside (one per run); the hot loop is monomorphised.
-pub trait Downsample<const N: usize = NCHAN> {
-    /// Takes the next input frame; returns an output frame when one is due.
-    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>>;
-    /// Output rate, given the input rate `fs_in`, Hz.
-    fn rate_out(&self, fs_in: f64) -> f64;
-    /// Delay of the outputs, s: the output produced right after input sample `n` (at time
-    /// `n / fs_in`) represents the signal at `n / fs_in - delay_s()`.
-    fn delay_s(&self) -> f64;
-}
-
-/// Keeps every sample (no decimation, no delay).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct FullRate;
-
-impl<const N: usize> Downsample<N> for FullRate {
-    #[inline(always)]
-    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>> {
-        Some(frame)
-    }
-    fn rate_out(&self, fs_in: f64) -> f64 {
-        fs_in
-    }
-    fn delay_s(&self) -> f64 {
-        0.0
-    }
-}
-
-/// The filter crate's anti-alias [`Decimator`](crate::filter::Decimator) on all `N`
-/// channels (passband flat to 0.4 of the output rate within 0.01 dB, stopband >= 100 dB).
-///
-/// Frames are collected into blocks whose length divides the decimation ratio and run
-/// through the decimator a block at a time: an output is due only on the last frame of a
-/// block, so nothing is held back, and the block loop is 2.6 times as fast as pushing each
-/// frame as the model writes it (4.9 against 12.9 ns per frame, 4 kHz -> 10 Hz).
-#[derive(Debug, Clone)]
-pub struct Decimate<const N: usize = NCHAN> {
-    dec: crate::filter::Decimator,
-    st: crate::filter::DecimatorState,
-    buf: Vec<Frame<N>>,
-    len: usize,
-    out: Frame<N>,
-}
-
-/// Longest block of frames collected before a decimator run.
-const MAX_BLOCK: usize = 512;
-
-impl Decimate {
-    /// From `fs_in` to `fs_out` Hz for the 8 GRACE-FO channels (an error unless the filter
-    /// module can make that ratio).
-    pub fn new(fs_in: f64, fs_out: f64) -> Result<Self> {
-        Self::with_width(fs_in, fs_out)
-    }
-}
-
-impl<const N: usize> Decimate<N> {
-    /// From `fs_in` to `fs_out` Hz for `N` channels.
-    pub fn with_width(fs_in: f64, fs_out: f64) -> Result<Self> {
-        let dec = crate::filter::Decimator::new(fs_in, fs_out)?;
-        let st = dec.state(N);
-        let d = dec.ratio();
-        let block = (1..=MAX_BLOCK.min(d))
-            .rev()
-            .find(|b| d.is_multiple_of(*b))
-            .unwrap_or(1);
-        Ok(Decimate {
-            dec,
-            st,
-            buf: vec![[0.0; N]; block],
-            len: 0,
-            out: [0.0; N],
-        })
-    }
-
-    /// The decimator (its response, delay, stages).
-    pub fn decimator(&self) -> &crate::filter::Decimator {
-        &self.dec
-    }
-}
-
-impl<const N: usize> Downsample<N> for Decimate<N> {
-    #[inline(always)]
-    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>> {
-        self.buf[self.len] = *frame;
-        self.len += 1;
-        if self.len < self.buf.len() {
-            return None;
-        }
-        self.len = 0;
-        // The block length divides the ratio, so only the block's last frame completes an
-        // output.
-        let mut got = false;
-        let out = &mut self.out;
-        self.dec.push_block(&mut self.st, &self.buf, |_, y| {
-            out.copy_from_slice(y);
-            got = true;
-        });
-        got.then_some(&self.out)
-    }
-    fn rate_out(&self, _fs_in: f64) -> f64 {
-        self.dec.fs_out()
-    }
-    fn delay_s(&self) -> f64 {
-        self.dec.delay_s()
-    }
-}
-
-/// What the CLI saves with: every sample, or decimated (one type, chosen at run time; the
-/// `match` per sample is perfectly predicted).
-#[derive(Debug, Clone)]
-pub enum Saver<const N: usize = NCHAN> {
-    Full(FullRate),
-    Decimated(Box<Decimate<N>>),
-}
-
-impl Saver {
-    /// `save_rate_hz` `None` or equal to `fs_in`: full rate; otherwise a [`Decimate`]
-    /// (8 channels).
-    pub fn new(fs_in: f64, save_rate_hz: Option<f64>) -> Result<Self> {
-        Self::with_width(fs_in, save_rate_hz)
-    }
-}
-
-impl<const N: usize> Saver<N> {
-    /// [`Saver::new`] for `N` channels.
-    pub fn with_width(fs_in: f64, save_rate_hz: Option<f64>) -> Result<Self> {
-        match save_rate_hz {
-            None => Ok(Saver::Full(FullRate)),
-            Some(r) if r == fs_in => Ok(Saver::Full(FullRate)),
-            Some(r) => Ok(Saver::Decimated(Box::new(Decimate::with_width(fs_in, r)?))),
-        }
-    }
-}
-
-impl<const N: usize> Downsample<N> for Saver<N> {
-    #[inline(always)]
-    fn push<'a>(&'a mut self, frame: &'a Frame<N>) -> Option<&'a Frame<N>> {
-        match self {
-            Saver::Full(f) => f.push(frame),
-            Saver::Decimated(d) => d.push(frame),
-        }
-    }
-    fn rate_out(&self, fs_in: f64) -> f64 {
-        match self {
-            Saver::Full(f) => Downsample::<N>::rate_out(f, fs_in),
-            Saver::Decimated(d) => d.rate_out(fs_in),
-        }
-    }
-    fn delay_s(&self) -> f64 {
-        match self {
-            Saver::Full(f) => Downsample::<N>::delay_s(f),
-            Saver::Decimated(d) => d.delay_s(),
-        }
-    }
-}
 
 /// Options of a [`RunWriter`].
 #[derive(Debug, Clone, Copy)]
@@ -296,6 +142,8 @@ struct Outputs<const N: usize> {
     stats: Stats,
     /// The channel the statistics follow.
     stats_ch: usize,
+    /// The frame indices of the saved channels, in column order.
+    keep: Vec<usize>,
     /// A CSV row (`t` then the channels), allocated once.
     row: Vec<f64>,
     manifest: Manifest,
@@ -332,6 +180,20 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
         opts: WriterOptions,
         channels: &ChannelSet<N>,
     ) -> Result<Self> {
+        Self::create_without(dir, info, down, opts, channels, &[])
+    }
+
+    /// [`RunWriter::create_for`] leaving out the channels at the indices `absent` (those a
+    /// model does not have, see [`crate::sim::ModelEntry::absent`]): no column for them in
+    /// `run.npz`/`run.csv` and none in the manifest's `channels`.
+    pub fn create_without(
+        dir: &Path,
+        info: RunInfo,
+        down: D,
+        opts: WriterOptions,
+        channels: &ChannelSet<N>,
+        absent: &[usize],
+    ) -> Result<Self> {
         let fs_in = info.sample_rate_hz;
         if !(fs_in.is_finite() && fs_in > 0.0) {
             return Err(Error::input(
@@ -340,7 +202,13 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
             ));
         }
         let parts_dir = dir.join("parts");
-        std::fs::create_dir_all(&parts_dir).map_err(|e| Error::io(&parts_dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        // Never write through a link (a planted `parts` or `run.npz` link would lead the
+        // run's files elsewhere).
+        for name in ["run.npz", "run.csv", "manifest.json"] {
+            crate::io::refuse_symlink(&dir.join(name))?;
+        }
+        crate::io::create_dir(&parts_dir)?;
         for stale in ["run.npz", "run.csv"] {
             // A previous run's output in the same directory would contradict the manifest.
             let p = dir.join(stale);
@@ -348,23 +216,26 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
                 std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
             }
         }
-        let names: Vec<&str> = std::iter::once("t").chain(channels.names).collect();
+        let keep: Vec<usize> = (0..N).filter(|i| !absent.contains(i)).collect();
+        let names: Vec<&str> = std::iter::once("t")
+            .chain(keep.iter().map(|&i| channels.names[i]))
+            .collect();
+        let units: Vec<&str> = std::iter::once("s")
+            .chain(keep.iter().map(|&i| channels.units[i]))
+            .collect();
         let cols = names
             .iter()
             .map(|n| Column::create(&parts_dir.join(format!("{n}.npy")), BLOCK))
             .collect::<Result<Vec<_>>>()?;
         let csv = if opts.csv {
-            let p = dir.join("run.csv");
-            let f = File::create(&p).map_err(|e| Error::io(&p, e))?;
+            // Streamed to a temporary name, renamed by `finish`.
+            let p = crate::io::tmp_path(&dir.join("run.csv"));
+            let f = crate::io::create_new_file(&p)?;
             let mut w = csv::Writer::from_writer(BufWriter::with_capacity(1 << 16, f));
-            let header: Vec<String> = std::iter::once("t [s]".to_string())
-                .chain(
-                    channels
-                        .names
-                        .iter()
-                        .zip(channels.units)
-                        .map(|(c, u)| format!("{c} [{u}]")),
-                )
+            let header: Vec<String> = names
+                .iter()
+                .zip(&units)
+                .map(|(c, u)| format!("{c} [{u}]"))
                 .collect();
             w.write_record(&header)
                 .map_err(|e| Error::io(&p, std::io::Error::other(e)))?;
@@ -382,7 +253,7 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
             decimator_delay_s: down.delay_s(),
             channels: names
                 .iter()
-                .zip(std::iter::once("s").chain(channels.units))
+                .zip(&units)
                 .map(|(n, u)| ChannelInfo {
                     name: n.to_string(),
                     unit: u.to_string(),
@@ -406,7 +277,8 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
             in_block: 0,
             stats: Stats::new(),
             stats_ch: channels.stats_channel(),
-            row: vec![0.0; N + 1],
+            row: vec![0.0; keep.len() + 1],
+            keep,
             manifest,
             started: now,
             last_checkpoint: now,
@@ -448,10 +320,30 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
     /// Whatever was saved stays readable even if the run failed; the returned manifest says
     /// how it ended. An error here means the output itself could not be written.
     pub fn finish(self, result: &Result<Outcome>) -> Result<Manifest> {
-        let mut out = self.out;
-        let flushed = out.flush_all();
-        let (completed, mut status) = status_of(result, out.manifest.info.guard_hz);
+        let RunWriter { mut down, mut out } = self;
         let mut err = None;
+        if let Ok(Outcome::Diverged { at_s, .. }) = result {
+            // The decimator still holds the last frames and its delay's worth of signal:
+            // bring them out (holding the last frame), so the run keeps its last seconds.
+            let pad = (out.delay_s * out.fs_in).ceil() as u64;
+            let (n_in, at) = (out.n_in as i64, *at_s);
+            let mut after = 0u64;
+            down.flush(pad, &mut |off, y| {
+                let n = (n_in + off).max(0) as u64;
+                if n as f64 / out.fs_in - out.delay_s > at {
+                    after += 1;
+                }
+                if let Err(e) = out.write(n, y) {
+                    err.get_or_insert(e);
+                }
+            });
+            out.manifest.samples_after_divergence = Some(after);
+        }
+        let flushed = match err.take() {
+            Some(e) => Err(e),
+            None => out.flush_all(),
+        };
+        let (completed, mut status) = status_of(result, out.manifest.info.guard_hz);
         if let Err(e) = flushed {
             status = format!("partial: failed: {e}");
             err = Some(e);
@@ -459,20 +351,41 @@ impl<const N: usize, D: Downsample<N>> RunWriter<D, N> {
         out.fill_manifest();
         let parts: Vec<PathBuf> = out.cols.iter().map(|c| c.path().to_path_buf()).collect();
         drop(std::mem::take(&mut out.cols));
+        if let Some((tmp, w)) = out.csv.take() {
+            let csv = out.dir.join("run.csv");
+            let done = match (err.is_none(), w.into_inner()) {
+                (true, Ok(f)) => {
+                    drop(f);
+                    std::fs::rename(&tmp, &csv).map_err(|e| Error::io(&csv, e))
+                }
+                (_, Err(e)) => Err(Error::io(&csv, e.into_error())),
+                (false, Ok(_)) => Err(Error::failed("not written")),
+            };
+            if let Err(e) = done {
+                let _ = std::fs::remove_file(&tmp);
+                if err.is_none() {
+                    status = format!("partial: failed: {e}");
+                    err = Some(e);
+                }
+            }
+        }
         let npz = out.dir.join("run.npz");
-        if let Err(e) = pack_npz(&npz, &parts) {
-            status = format!("partial: failed: packing run.npz: {e} (columns kept in parts/)");
-            err.get_or_insert(e);
-        } else {
+        match pack_npz(&npz, &parts) {
+            Err(e) => {
+                status = format!("partial: failed: packing run.npz: {e} (columns kept in parts/)");
+                err.get_or_insert(e);
+            }
             // The columns are now in run.npz; keeping them would double the disk use.
-            let _ = std::fs::remove_dir_all(&out.parts_dir);
+            Ok(()) => {
+                let _ = std::fs::remove_dir_all(&out.parts_dir);
+            }
         }
         out.manifest.completed = completed && err.is_none();
         out.manifest.status = status;
-        out.manifest.write_atomic(&out.dir.join("manifest.json"))?;
-        match err {
-            Some(e) => Err(e),
-            None => Ok(out.manifest),
+        let written = out.manifest.write_final(&out.dir.join("manifest.json"));
+        match (err, written) {
+            (Some(e), _) | (None, Err(e)) => Err(e),
+            (None, Ok(())) => Ok(out.manifest),
         }
     }
 }
@@ -506,14 +419,16 @@ impl<const N: usize> Outputs<N> {
     fn write(&mut self, n: u64, y: &Frame<N>) -> Result<()> {
         let t = n as f64 / self.fs_in - self.delay_s;
         self.cols[0].push(t);
-        for (c, &x) in self.cols[1..].iter_mut().zip(y.iter()) {
-            c.push(x);
+        for (c, &i) in self.cols[1..].iter_mut().zip(&self.keep) {
+            c.push(y[i]);
         }
         self.stats.add(y[self.stats_ch]);
         if let Some((p, w)) = &mut self.csv {
             let row = &mut self.row;
             row[0] = t;
-            row[1..].copy_from_slice(y);
+            for (r, &i) in row[1..].iter_mut().zip(&self.keep) {
+                *r = y[i];
+            }
             w.serialize(&row[..])
                 .map_err(|e| Error::io(&*p, std::io::Error::other(e)))?;
         }

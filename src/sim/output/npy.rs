@@ -43,7 +43,7 @@ pub struct Column {
 impl Column {
     /// Creates `path` with a header for zero elements; `block` elements are buffered.
     pub fn create(path: &Path, block: usize) -> Result<Self> {
-        let mut file = File::create(path).map_err(|e| Error::io(path, e))?;
+        let mut file = crate::io::create_new_file(path)?;
         file.write_all(&header(0)).map_err(|e| Error::io(path, e))?;
         Ok(Column {
             path: path.to_path_buf(),
@@ -94,37 +94,57 @@ impl Column {
 }
 
 /// Packs `.npy` files into the `.npz` at `dest` (stored entries, named after each file),
-/// writing to a temporary name first and renaming, so `dest` is never half-written.
+/// through [`crate::io::write_atomic`], so `dest` is never half-written and no temporary
+/// file is left on failure.
 pub fn pack_npz(dest: &Path, parts: &[PathBuf]) -> Result<()> {
+    use std::io::Error as IoError;
     use zip::write::SimpleFileOptions;
-    let tmp = dest.with_extension("npz.tmp");
-    let zerr = |e: zip::result::ZipError| Error::io(&tmp, std::io::Error::other(e));
-    let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-    let mut zip = zip::ZipWriter::new(file);
-    // Large reads and writes: the copy is bound by the disk, not by calls.
-    let mut buf = vec![0u8; 1 << 20];
+    let mut names = Vec::with_capacity(parts.len());
     for part in parts {
         let name = part
             .file_name()
             .and_then(|n| n.to_str())
             .ok_or_else(|| Error::failed(format!("bad part name {}", part.display())))?;
-        let mut src = File::open(part).map_err(|e| Error::io(part, e))?;
-        let size = src.metadata().map_err(|e| Error::io(part, e))?.len();
-        let opts = SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Stored)
-            .large_file(size >= u32::MAX as u64 / 2);
-        zip.start_file(name, opts).map_err(zerr)?;
-        loop {
-            let n = src.read(&mut buf).map_err(|e| Error::io(part, e))?;
-            if n == 0 {
-                break;
-            }
-            zip.write_all(&buf[..n]).map_err(|e| Error::io(&tmp, e))?;
-        }
+        names.push(name.to_string());
     }
-    let mut w = zip.finish().map_err(zerr)?;
-    w.flush().map_err(|e| Error::io(&tmp, e))?;
-    drop(w);
-    std::fs::rename(&tmp, dest).map_err(|e| Error::io(dest, e))?;
-    Ok(())
+    crate::io::write_atomic(dest, |w| {
+        // The latch keeps the zip writer's drop from retrying (and printing) a failed
+        // write: the first error is returned instead.
+        let mut zip = zip::ZipWriter::new(crate::io::Latch::new(w));
+        // Large reads and writes: the copy is bound by the disk, not by calls.
+        let mut buf = vec![0u8; 1 << 20];
+        let result = (|| -> std::io::Result<()> {
+            for (part, name) in parts.iter().zip(&names) {
+                let perr = |e: IoError| IoError::new(e.kind(), format!("{}: {e}", part.display()));
+                let mut src = File::open(part).map_err(perr)?;
+                let size = src.metadata().map_err(perr)?.len();
+                let opts = SimpleFileOptions::default()
+                    .compression_method(zip::CompressionMethod::Stored)
+                    .large_file(size >= u32::MAX as u64 / 2);
+                zip.start_file(name.as_str(), opts)
+                    .map_err(IoError::other)?;
+                loop {
+                    let n = src.read(&mut buf).map_err(perr)?;
+                    if n == 0 {
+                        break;
+                    }
+                    zip.write_all(&buf[..n])?;
+                }
+            }
+            Ok(())
+        })();
+        let finished = zip.finish();
+        let latched = match &finished {
+            Ok(l) => l
+                .error
+                .as_ref()
+                .map(|e| IoError::new(e.kind(), e.to_string())),
+            Err(_) => None,
+        };
+        result?;
+        if let Some(e) = latched {
+            return Err(e);
+        }
+        finished.map(|_| ()).map_err(IoError::other)
+    })
 }

@@ -1,0 +1,188 @@
+//! Safe output files: every file armlock writes goes through [`write_atomic`].
+//!
+//! The content is written to a temporary name in the same directory and renamed over the
+//! target only once it is complete, so a full disk, a crash or a signal never leaves a
+//! truncated file under the real name (a previous good file stays as it was). Targets that
+//! are symbolic links are refused: armlock never writes through a link it did not make.
+
+use crate::{Error, Result};
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The temporary name `path` is written under: `NAME.PID.tmp` in the same directory (the
+/// pid keeps two processes' temporaries apart).
+pub fn tmp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!("{name}.{}.tmp", std::process::id()))
+}
+
+/// An error unless `path` is absent or not a symbolic link (a file armlock is about to
+/// create or replace must not lead elsewhere).
+pub fn refuse_symlink(path: &Path) -> Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => Err(Error::input(
+            path.display().to_string(),
+            "is a symbolic link: armlock does not write through links (remove it or choose \
+             another --out)",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Creates the directory `dir` (and its parents) unless it exists; an error if `dir` itself
+/// is a symbolic link (for directories armlock makes inside an output folder).
+pub fn create_dir(dir: &Path) -> Result<()> {
+    refuse_symlink(dir)?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
+}
+
+/// Creates `path` for writing, never following a link: refuses a symbolic link, replaces a
+/// plain file (for files written in place, such as the streamed column files).
+pub fn create_new_file(path: &Path) -> Result<File> {
+    refuse_symlink(path)?;
+    if path.exists() {
+        std::fs::remove_file(path).map_err(|e| Error::io(path, e))?;
+    }
+    OpenOptions::new()
+        .write(true)
+        .read(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))
+}
+
+/// Writes `path` atomically: `write` fills a buffered temporary file in the same
+/// directory, which is then renamed over `path`. On any error the temporary file is
+/// removed and `path` is untouched; the error names the file.
+pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
+where
+    F: FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+{
+    refuse_symlink(path)?;
+    let tmp = tmp_path(path);
+    let result = (|| {
+        let file = create_new_file(&tmp)?;
+        let mut w = BufWriter::with_capacity(1 << 16, file);
+        write(&mut w).map_err(|e| Error::io(path, e))?;
+        w.flush().map_err(|e| Error::io(path, e))?;
+        drop(w);
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// [`write_atomic`] of a whole byte string.
+pub fn write_bytes_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
+    write_atomic(path, |w| w.write_all(bytes.as_ref()))
+}
+
+/// A writer that remembers its first error and then swallows everything: for writers
+/// (a zip archive) whose `Drop` would retry and print the failure; the caller reports
+/// [`Latch::error`] instead.
+pub struct Latch<W: Write> {
+    inner: W,
+    /// The first error, if any.
+    pub error: Option<std::io::Error>,
+}
+
+impl<W: Write> Latch<W> {
+    /// Wraps `inner`.
+    pub fn new(inner: W) -> Self {
+        Latch { inner, error: None }
+    }
+}
+
+impl<W: Write> Write for Latch<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.error.is_some() {
+            return Ok(buf.len());
+        }
+        match self.inner.write(buf) {
+            Ok(n) => Ok(n),
+            Err(e) => {
+                let kind = e.kind();
+                let msg = e.to_string();
+                self.error = Some(e);
+                Err(std::io::Error::new(kind, msg))
+            }
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.error.is_some() {
+            return Ok(());
+        }
+        self.inner.flush().inspect_err(|e| {
+            self.error = Some(std::io::Error::new(e.kind(), e.to_string()));
+        })
+    }
+}
+
+impl<W: Write + std::io::Seek> std::io::Seek for Latch<W> {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+/// Escapes `&`, `<`, `>`, `"` and `'` for HTML or XML (SVG) text and attributes, and
+/// writes control characters (NUL, ESC, ...), which XML 1.0 does not allow, as `\u{..}`.
+pub fn escape_html(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c if c.is_control() && c != '\n' && c != '\t' => {
+                out.push_str(&format!("\\u{{{:x}}}", c as u32))
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Escapes text for inline Markdown: the characters Markdown would read as formatting
+/// (`\`, `` ` ``, `*`, `_`, `[`, `]`, `|`, `#`) get a backslash, the rest is escaped as
+/// for HTML ([`escape_html`]: Markdown passes raw HTML through), newlines become spaces.
+pub fn escape_markdown(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut one = [0u8; 4];
+    for c in s.chars() {
+        match c {
+            '\\' | '`' | '*' | '_' | '[' | ']' | '|' | '#' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '\n' | '\r' => out.push(' '),
+            c => out.push_str(&escape_html(c.encode_utf8(&mut one))),
+        }
+    }
+    out
+}
+
+/// `s` with every control character except newline and tab replaced by a visible `\u{..}`
+/// escape: for text from input files echoed to a terminal (a NUL or an ESC would be sent
+/// raw otherwise).
+pub fn sanitize(s: &str) -> std::borrow::Cow<'_, str> {
+    if !s.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if c.is_control() && c != '\n' && c != '\t' {
+            out.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
