@@ -150,20 +150,20 @@ pub fn escape_html(s: &str) -> String {
     out
 }
 
-/// Escapes text for inline Markdown: the characters Markdown would read as formatting
-/// (`\`, `` ` ``, `*`, `_`, `[`, `]`, `|`, `#`) get a backslash, the rest is escaped as
-/// for HTML ([`escape_html`]: Markdown passes raw HTML through), newlines become spaces.
+/// Escapes text for Markdown: `&`, `<` and `>` as entities (Markdown passes raw HTML
+/// through, so a name like `<script>` would be HTML in the rendered page) and control
+/// characters as `\u{..}`; Markdown's own formatting characters are left alone.
 pub fn escape_markdown(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
-    let mut one = [0u8; 4];
     for c in s.chars() {
         match c {
-            '\\' | '`' | '*' | '_' | '[' | ']' | '|' | '#' => {
-                out.push('\\');
-                out.push(c);
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            c if c.is_control() && c != '\n' && c != '\t' => {
+                out.push_str(&format!("\\u{{{:x}}}", c as u32))
             }
-            '\n' | '\r' => out.push(' '),
-            c => out.push_str(&escape_html(c.encode_utf8(&mut one))),
+            c => out.push(c),
         }
     }
     out

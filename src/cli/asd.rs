@@ -372,21 +372,22 @@ fn write_csv(path: &Path, traces: &[Trace], spectra: &[Spectrum]) -> Result<()> 
             e[k] = Some(a);
         }
     }
-    let mut w =
-        csv::Writer::from_path(path).map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-    let io = |e: csv::Error| Error::io(path, std::io::Error::other(e));
-    let mut header = vec!["frequency_hz".to_string()];
-    header.extend(traces.iter().map(|t| t.name.clone()));
-    w.write_record(&header).map_err(io)?;
-    for (fb, vals) in rows {
-        let mut rec = vec![format!("{:e}", f64::from_bits(fb))];
-        rec.extend(
-            vals.iter()
-                .map(|v| v.map(|a| format!("{a:e}")).unwrap_or_default()),
-        );
-        w.write_record(&rec).map_err(io)?;
-    }
-    w.flush().map_err(|e| Error::io(path, e))
+    armlock::io::write_atomic(path, |out| {
+        let mut w = csv::Writer::from_writer(out);
+        let io = std::io::Error::other;
+        let mut header = vec!["frequency_hz".to_string()];
+        header.extend(traces.iter().map(|t| t.name.clone()));
+        w.write_record(&header).map_err(io)?;
+        for (fb, vals) in rows {
+            let mut rec = vec![format!("{:e}", f64::from_bits(fb))];
+            rec.extend(
+                vals.iter()
+                    .map(|v| v.map(|a| format!("{a:e}")).unwrap_or_default()),
+            );
+            w.write_record(&rec).map_err(io)?;
+        }
+        w.flush()
+    })
 }
 
 fn range(v: impl Iterator<Item = f64>) -> [f64; 2] {
@@ -432,7 +433,7 @@ fn write_json(
         "seams": seams,
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::failed(e.to_string()))?;
-    std::fs::write(path, text).map_err(|e| Error::io(path, e))
+    armlock::io::write_bytes_atomic(path, text)
 }
 
 fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum], seams: &[f64]) -> anyhow::Result<()> {

@@ -1,6 +1,5 @@
 //! `armlock doppler`: ranging data through the paper's Doppler chain, with every stage saved.
 
-use anyhow::Context;
 use armlock::link::doppler::{self, ChainConfig, ChainOutput, DopplerSummary};
 use armlock::link::readers::{FlagPolicy, Format, Kind, L1bQuantity, ReadOptions};
 use armlock::Error;
@@ -163,18 +162,16 @@ fn spectra(o: &ChainOutput) -> armlock::Result<Spectra> {
 }
 
 fn write_asd_csv(path: &Path, s: &Spectra) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    let io = |e| Error::io(path, e);
-    writeln!(
-        w,
-        "f_hz,asd_one_way_raw_hz_rthz,asd_one_way_lowpassed_hz_rthz"
-    )
-    .map_err(io)?;
-    for i in 0..s.f.len() {
-        writeln!(w, "{:.9e},{:.9e},{:.9e}", s.f[i], s.raw[i], s.filtered[i]).map_err(io)?;
-    }
-    w.flush().map_err(io)?;
+    armlock::io::write_atomic(path, |w| {
+        writeln!(
+            w,
+            "f_hz,asd_one_way_raw_hz_rthz,asd_one_way_lowpassed_hz_rthz"
+        )?;
+        for i in 0..s.f.len() {
+            writeln!(w, "{:.9e},{:.9e},{:.9e}", s.f[i], s.raw[i], s.filtered[i])?;
+        }
+        Ok(())
+    })?;
     Ok(())
 }
 
@@ -219,8 +216,6 @@ fn series_figure(o: &ChainOutput) -> armlock::plot::Figure {
 }
 
 fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut npz = ndarray_npy::NpzWriter::new(file);
     let a = |v: &[f64]| Array1::from_vec(v.to_vec());
     let grid =
         |t0: f64, n: usize| -> Vec<f64> { (0..n).map(|k| t0 + k as f64 * o.series.dt).collect() };
@@ -228,41 +223,44 @@ fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
     let rt: Vec<f64> = ow.iter().map(|v| 2.0 * v).collect();
     let t_series = grid(o.t0_s, ow.len());
     let t_raw = grid(o.raw_t0_s, o.doppler_raw_hz.len());
-    let mut add = |name: &str, v: &[f64]| {
-        npz.add_array(name, &a(v))
-            .with_context(|| format!("{}: writing array {name}", path.display()))
-    };
-    add("t", &t_series)?;
-    add("doppler_one_way", ow)?;
-    add("doppler_round_trip", &rt)?;
-    add("t_raw", &t_raw)?;
-    add("doppler_raw", &o.doppler_raw_hz)?;
-    add("t_input", &o.data.t_s)?;
-    match o.data.kind {
-        Kind::Range => {
-            add("range", &o.data.values)?;
-            add("t_range_rate", &o.rate_t_s)?;
-            add("range_rate", &o.range_rate_m_s)?;
+    armlock::io::write_atomic(path, |w| {
+        let mut npz = ndarray_npy::NpzWriter::new(w);
+        let mut add = |name: &str, v: &[f64]| {
+            npz.add_array(name, &a(v))
+                .map_err(|e| std::io::Error::other(format!("writing array {name}: {e}")))
+        };
+        add("t", &t_series)?;
+        add("doppler_one_way", ow)?;
+        add("doppler_round_trip", &rt)?;
+        add("t_raw", &t_raw)?;
+        add("doppler_raw", &o.doppler_raw_hz)?;
+        add("t_input", &o.data.t_s)?;
+        match o.data.kind {
+            Kind::Range => {
+                add("range", &o.data.values)?;
+                add("t_range_rate", &o.rate_t_s)?;
+                add("range_rate", &o.range_rate_m_s)?;
+            }
+            Kind::RangeRate => {
+                add("range_rate", &o.data.values)?;
+            }
         }
-        Kind::RangeRate => {
-            add("range_rate", &o.data.values)?;
-        }
-    }
-    npz.finish()
-        .with_context(|| format!("{}: finishing npz", path.display()))?;
+        npz.finish()
+            .map(|_| ())
+            .map_err(|e| std::io::Error::other(format!("finishing the npz: {e}")))
+    })?;
     Ok(())
 }
 
 fn write_csv(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    let io = |e| Error::io(path, e);
-    writeln!(w, "t_s,doppler_one_way_hz,doppler_round_trip_hz").map_err(io)?;
-    for (k, v) in o.series.one_way_hz.iter().enumerate() {
-        let t = o.t0_s + k as f64 * o.series.dt;
-        writeln!(w, "{t:.3},{v:.6},{:.6}", 2.0 * v).map_err(io)?;
-    }
-    w.flush().map_err(io)?;
+    armlock::io::write_atomic(path, |w| {
+        writeln!(w, "t_s,doppler_one_way_hz,doppler_round_trip_hz")?;
+        for (k, v) in o.series.one_way_hz.iter().enumerate() {
+            let t = o.t0_s + k as f64 * o.series.dt;
+            writeln!(w, "{t:.3},{v:.6},{:.6}", 2.0 * v)?;
+        }
+        Ok(())
+    })?;
     Ok(())
 }
 
@@ -292,7 +290,7 @@ fn write_json(
         "spectra": "doppler_asd.csv: one-way Doppler ASD (one-sided, Hz/sqrt(Hz)) before and after the low-pass, Welch Hann 50 % overlap; above 1 mHz prewhitened (Welch of the first difference divided by (2 sin(pi f/fs))^2); DC dropped",
     });
     let text = serde_json::to_string_pretty(&v)?;
-    std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
+    armlock::io::write_bytes_atomic(path, text + "\n")?;
     Ok(())
 }
 

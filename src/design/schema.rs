@@ -218,6 +218,16 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| origin.to_string())
     });
+    // A name goes into manifests, file listings, SVG and HTML: no control characters.
+    if let Some(c) = name.chars().find(|c| c.is_control()) {
+        return Err(v.err(
+            "name",
+            format!(
+                "contains the control character U+{:04X}: expected printable text",
+                c as u32
+            ),
+        ));
+    }
     Ok(Design {
         name,
         description: raw.description.unwrap_or_default(),

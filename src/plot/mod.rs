@@ -632,14 +632,14 @@ impl Figure {
     pub fn write_svg(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let s = self.to_svg_string()?;
-        std::fs::write(path, s).map_err(|e| Error::io(path, e))
+        crate::io::write_bytes_atomic(path, s)
     }
 
     /// Write a PNG file.
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let b = self.to_png_bytes()?;
-        std::fs::write(path, b).map_err(|e| Error::io(path, e))
+        crate::io::write_bytes_atomic(path, b)
     }
 
     /// Write `dir/stem.svg` and `dir/stem.png` (creating `dir`), returning both paths.

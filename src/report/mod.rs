@@ -389,7 +389,7 @@ fn write_report(dir: &Path, page: &Page, summary: &Value) -> Result<Vec<PathBuf>
     let mut files = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
         let p = dir.join(name);
-        std::fs::write(&p, bytes).map_err(|e| Error::io(&p, e))?;
+        crate::io::write_bytes_atomic(&p, bytes)?;
         files.push(p);
         Ok(())
     };

@@ -131,19 +131,9 @@ pub struct Page {
     pub sections: Vec<Section>,
 }
 
-/// Escapes text for HTML.
+/// Escapes text for HTML (the crate's one helper, [`crate::io::escape_html`]).
 pub fn html_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            _ => out.push(c),
-        }
-    }
-    out
+    crate::io::escape_html(s)
 }
 
 /// An SVG document without its XML prolog, ready to inline in HTML.
@@ -245,19 +235,21 @@ impl Page {
 
     /// Markdown, with figures referenced as `stem.svg` files beside it.
     pub fn to_markdown(&self) -> String {
-        let mut m = format!("# {}\n\n", self.title);
+        // Every text goes through the Markdown escape: a design name is never raw HTML.
+        use crate::io::escape_markdown as md;
+        let mut m = format!("# {}\n\n", md(&self.title));
         if !self.subtitle.is_empty() {
-            let _ = writeln!(m, "_{}_\n", self.subtitle);
+            let _ = writeln!(m, "_{}_\n", md(&self.subtitle));
         }
         for s in &self.sections {
-            let _ = writeln!(m, "## {}\n", s.heading);
+            let _ = writeln!(m, "## {}\n", md(&s.heading));
             for b in &s.blocks {
                 match b {
                     Block::Text(t) => {
-                        let _ = writeln!(m, "{t}\n");
+                        let _ = writeln!(m, "{}\n", md(t));
                     }
                     Block::Table(t) => {
-                        let cell = |c: &str| c.replace('|', "\\|").replace('\n', " ");
+                        let cell = |c: &str| md(c).replace('|', "\\|").replace('\n', " ");
                         let _ = writeln!(
                             m,
                             "| {} |",
@@ -278,7 +270,13 @@ impl Page {
                         m.push('\n');
                     }
                     Block::Figure(f) => {
-                        let _ = writeln!(m, "![{}]({}.svg)\n\n_{}_\n", f.stem, f.stem, f.caption);
+                        let _ = writeln!(
+                            m,
+                            "![{}]({}.svg)\n\n_{}_\n",
+                            md(&f.stem),
+                            f.stem,
+                            md(&f.caption)
+                        );
                     }
                 }
             }

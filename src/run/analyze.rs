@@ -112,7 +112,7 @@ fn write_outputs(
     let mut files = Vec::new();
     let mut write = |name: &str, text: &str| -> Result<()> {
         let path = out.join(name);
-        std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
+        crate::io::write_bytes_atomic(&path, text)?;
         files.push(path);
         Ok(())
     };

@@ -19,6 +19,7 @@ mod output_ensemble;
 mod output_memory;
 mod output_partial;
 mod output_roundtrip;
+mod output_safety;
 mod plot_axes;
 mod plot_decimate;
 mod plot_render;
