@@ -83,48 +83,46 @@ pub fn write_bytes_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
     write_atomic(path, |w| w.write_all(bytes.as_ref()))
 }
 
-/// A writer that remembers its first error and then swallows everything: for writers
-/// (a zip archive) whose `Drop` would retry and print the failure; the caller reports
-/// [`Latch::error`] instead.
-pub struct Latch<W: Write> {
+/// A writer that remembers its first error in `error` and then swallows everything: for
+/// writers (a zip archive) whose `Drop` would retry a failed write and print the failure;
+/// the caller reports the latched error instead. Wrap an unbuffered writer (a `File`), so
+/// that seeks do not flush, and fail, behind the latch's back.
+pub struct Latch<'a, W: Write> {
     inner: W,
-    /// The first error, if any.
-    pub error: Option<std::io::Error>,
+    error: &'a mut Option<std::io::Error>,
 }
 
-impl<W: Write> Latch<W> {
-    /// Wraps `inner`.
-    pub fn new(inner: W) -> Self {
-        Latch { inner, error: None }
+impl<'a, W: Write> Latch<'a, W> {
+    /// Wraps `inner`, latching into `error`.
+    pub fn new(inner: W, error: &'a mut Option<std::io::Error>) -> Self {
+        Latch { inner, error }
     }
 }
 
-impl<W: Write> Write for Latch<W> {
+fn copy_err(e: &std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), e.to_string())
+}
+
+impl<W: Write> Write for Latch<'_, W> {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         if self.error.is_some() {
             return Ok(buf.len());
         }
-        match self.inner.write(buf) {
-            Ok(n) => Ok(n),
-            Err(e) => {
-                let kind = e.kind();
-                let msg = e.to_string();
-                self.error = Some(e);
-                Err(std::io::Error::new(kind, msg))
-            }
-        }
+        self.inner.write(buf).inspect_err(|e| {
+            *self.error = Some(copy_err(e));
+        })
     }
     fn flush(&mut self) -> std::io::Result<()> {
         if self.error.is_some() {
             return Ok(());
         }
         self.inner.flush().inspect_err(|e| {
-            self.error = Some(std::io::Error::new(e.kind(), e.to_string()));
+            *self.error = Some(copy_err(e));
         })
     }
 }
 
-impl<W: Write + std::io::Seek> std::io::Seek for Latch<W> {
+impl<W: Write + std::io::Seek> std::io::Seek for Latch<'_, W> {
     fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
         self.inner.seek(pos)
     }

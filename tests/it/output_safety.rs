@@ -52,7 +52,7 @@ fn files(dir: &Path) -> Vec<String> {
 fn sigterm_leaves_a_readable_run_flagged_interrupted() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let mut child = armlock()
+    let child = armlock()
         .args([
             "simulate",
             "--model",

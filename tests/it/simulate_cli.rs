@@ -105,7 +105,7 @@ fn a_short_run_writes_npz_csv_and_a_complete_manifest() {
     assert_eq!(m.samples_saved, 8000); // 2 s at 4 kHz
     assert_eq!(m.info.lock_time_s, Some(5e-3));
     let a = arrays(&dir);
-    assert_eq!(a.len(), 9);
+    assert_eq!(a.len(), 7); // t and econ's 6 channels (no repeater)
     assert!(a.iter().all(|(_, v)| v.len() == 8000));
     let rows = csv::Reader::from_path(dir.join("run.csv"))
         .unwrap()

@@ -96,13 +96,28 @@ fn pid_alive(pid: u32) -> bool {
 pub fn previous_run_files(dir: &Path) -> Vec<PathBuf> {
     let mut files = Vec::new();
     single_run_files(dir, Path::new(""), &mut files);
+    // Seed folders of an ensemble, listed or not (an ensemble killed before it wrote
+    // ensemble.json).
+    let mut seeds: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.starts_with("seed-") && plain_name(n))
+        .collect();
+    seeds.sort();
+    for s in &seeds {
+        if dir.join(s).join("manifest.json").exists() {
+            single_run_files(&dir.join(s), Path::new(s), &mut files);
+        }
+    }
     let ens = dir.join("ensemble.json");
     if ens.exists() {
         if let Ok(text) = std::fs::read_to_string(&ens) {
             if let Ok(m) = serde_json::from_str::<EnsembleManifest>(&text) {
                 for r in &m.runs {
                     // Only seed folders armlock names (never `..` or absolute paths).
-                    if r.dir.starts_with("seed-") && !r.dir.contains(['/', '\\']) {
+                    if r.dir.starts_with("seed-") && plain_name(&r.dir) && !seeds.contains(&r.dir) {
                         single_run_files(&dir.join(&r.dir), Path::new(&r.dir), &mut files);
                     }
                 }
@@ -138,6 +153,17 @@ fn single_run_files(dir: &Path, rel: &Path, files: &mut Vec<PathBuf>) {
     if !is_link(&dir.join("parts")) {
         for c in cols {
             names.push(format!("parts/{c}.npy"));
+        }
+    }
+    // Temporaries of a killed run (`run.csv.PID.tmp`, ...).
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        if let Ok(n) = e.file_name().into_string() {
+            let ours = ["run.npz.", "run.csv.", "manifest.json."]
+                .iter()
+                .any(|p| n.starts_with(p));
+            if ours && n.ends_with(".tmp") {
+                names.push(n);
+            }
         }
     }
     names.sort();

@@ -110,7 +110,9 @@ pub fn pack_npz(dest: &Path, parts: &[PathBuf]) -> Result<()> {
     crate::io::write_atomic(dest, |w| {
         // The latch keeps the zip writer's drop from retrying (and printing) a failed
         // write: the first error is returned instead.
-        let mut zip = zip::ZipWriter::new(crate::io::Latch::new(w));
+        let mut latched = None;
+        // Nothing is buffered yet: the zip writes to the file itself, through the latch.
+        let mut zip = zip::ZipWriter::new(crate::io::Latch::new(w.get_mut(), &mut latched));
         // Large reads and writes: the copy is bound by the disk, not by calls.
         let mut buf = vec![0u8; 1 << 20];
         let result = (|| -> std::io::Result<()> {
@@ -133,18 +135,11 @@ pub fn pack_npz(dest: &Path, parts: &[PathBuf]) -> Result<()> {
             }
             Ok(())
         })();
-        let finished = zip.finish();
-        let latched = match &finished {
-            Ok(l) => l
-                .error
-                .as_ref()
-                .map(|e| IoError::new(e.kind(), e.to_string())),
-            Err(_) => None,
-        };
-        result?;
+        let finished = zip.finish().map(|_| ());
         if let Some(e) = latched {
             return Err(e);
         }
-        finished.map(|_| ()).map_err(IoError::other)
+        result?;
+        finished.map_err(IoError::other)
     })
 }
