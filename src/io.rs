@@ -62,25 +62,35 @@ pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 {
+    write_file_atomic(path, |file| {
+        let mut w = BufWriter::with_capacity(1 << 16, file);
+        write(&mut w)?;
+        w.flush()
+    })
+}
+
+/// [`write_atomic`] of a whole byte string (one write, no buffer: a run's manifest is
+/// rewritten at every checkpoint).
+pub fn write_bytes_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
+    write_file_atomic(path, |mut f| f.write_all(bytes.as_ref()))
+}
+
+/// The temporary file, rename and clean-up of [`write_atomic`], around `write`.
+fn write_file_atomic<F>(path: &Path, write: F) -> Result<()>
+where
+    F: FnOnce(File) -> std::io::Result<()>,
+{
     refuse_symlink(path)?;
     let tmp = tmp_path(path);
     let result = (|| {
         let file = create_new_file(&tmp)?;
-        let mut w = BufWriter::with_capacity(1 << 16, file);
-        write(&mut w).map_err(|e| Error::io(path, e))?;
-        w.flush().map_err(|e| Error::io(path, e))?;
-        drop(w);
+        write(file).map_err(|e| Error::io(path, e))?;
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
-}
-
-/// [`write_atomic`] of a whole byte string.
-pub fn write_bytes_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
-    write_atomic(path, |w| w.write_all(bytes.as_ref()))
 }
 
 /// A writer that remembers its first error in `error` and then swallows everything: for

@@ -254,17 +254,16 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
 }
 
 /// An error naming `--duration` unless a run of `duration` s saves at least one sample
-/// past the decimator's warm-up and gets past the lock time.
+/// and gets past the lock time.
 fn check_duration(duration: f64, saver: &Saver, fs: f64, lock_s: f64) -> Result<()> {
     let rate = saver.rate_out(fs);
-    let min = saver.delay_s() + 1.0 / rate;
+    let min = 1.0 / rate;
     if duration < min {
         return Err(Error::input(
             "--duration",
             format!(
-                "{duration} s saves no sample at {rate} Hz (after the decimator's {:.3} s \
-                 delay): the minimum is {min} s",
-                saver.delay_s()
+                "{duration} s is shorter than one saved sample at {rate} Hz: the minimum is \
+                 {min} s"
             ),
         ));
     }
