@@ -26,6 +26,7 @@ use crate::design::{Design, EconArm, Noise, SimSettings};
 use crate::lti::Lti;
 use crate::response::budget::BudgetInputs;
 use crate::response::{frequency_grid, nyquist, GridSettings, Loop};
+use crate::sensor::{AnySensor, Arms, Dual, Mdal, Single, TwoArmLoop};
 use crate::sim::{DopplerInput, Model, SimConfig, Sources};
 use crate::{Error, Result};
 use num_complex::Complex64;
@@ -56,14 +57,20 @@ pub struct System {
     pub controller: Lti,
     /// The economized model's controller, if the design states one.
     pub economized_controller: Option<Lti>,
-    /// The arms (one for GRACE-FO). The loops use the first; LISA's two-arm sensors will
-    /// combine several.
+    /// The arms (one for GRACE-FO; for two, arm 13 then arm 12). The single-arm loops use the
+    /// first; the two-arm loop ([`System::two_arm_loop`]) combines them through `sensor`.
     pub arms: Vec<Arm>,
+    /// The sensor (the single arm unless the design's `[sensor]` says otherwise).
+    pub sensor: AnySensor,
+    /// The arms as the sensor sees them: one-way times of arm 13 and 12 (one arm: both
+    /// halves of its round trip).
+    pub sensor_arms: Arms,
     /// The repeater's controller `G_r = 2 pi ugf / s`.
     pub repeater_controller: Lti,
     /// The laser actuator `A = 1 / (1 + s / w_p)`.
     pub actuator: Lti,
-    /// A pure delay in series with the master loop (s), 0 for none (processing delays).
+    /// A pure delay in series with the master loop (s), 0 for none: the sum of the design's
+    /// `[delays]` (actuator, phasemeter, transponder).
     pub loop_delay_s: f64,
     /// The noise sources (levels and switches).
     pub noise: Noise,
@@ -111,21 +118,63 @@ impl System {
             None => None,
         };
         let link = &design.link;
-        Ok(System {
-            controller,
-            economized_controller,
-            arms: vec![Arm {
+        let arms: Vec<Arm> = if design.arms.is_empty() {
+            vec![Arm {
                 name: "arm".to_string(),
                 round_trip_s: link.tau_s,
                 economized: economized_arm(&link.economized, link.tau_s),
-            }],
+            }]
+        } else {
+            design
+                .arms
+                .iter()
+                .map(|a| Arm {
+                    name: a.name.clone(),
+                    round_trip_s: 2.0 * a.tau_s,
+                    economized: economized_arm(&link.economized, 2.0 * a.tau_s),
+                })
+                .collect()
+        };
+        let at = |k: &str| format!("{}: {k}", design.origin);
+        let sensor_arms = match design.arms.as_slice() {
+            [a, b] => Arms::with_keys(a.tau_s, b.tau_s, &at("arms[0]"), &at("arms[1]"))?,
+            _ => {
+                let half = arms[0].round_trip_s / 2.0;
+                Arms::with_keys(half, half, &at("link.tau_s"), &at("link.tau_s"))?
+            }
+        };
+        let sensor = sensor_of(design, &sensor_arms)?;
+        Ok(System {
+            controller,
+            economized_controller,
+            arms,
+            sensor,
+            sensor_arms,
             repeater_controller: repeater_controller(design.repeater.ugf_hz),
             actuator: actuator(design.actuator.pole_hz),
-            loop_delay_s: 0.0,
+            loop_delay_s: design.delays.total(),
             noise: design.noise.clone(),
             sim: design.sim.clone(),
             design: design.clone(),
         })
+    }
+
+    /// Whether the analysis needs the null-aware scan ([`crate::response::scan`]) rather
+    /// than the grid: two arms, a `[sensor]` section, or a round trip over 0.1 s (thousands
+    /// of unity-gain crossings).
+    pub fn needs_scan(&self) -> bool {
+        self.arms.len() == 2 || self.design.sensor.is_some() || self.arm().round_trip_s > 0.1
+    }
+
+    /// The loop `L = G P_k exp(-s tau_loop)` of the master controller, the sensor and the
+    /// arms, with the loop delays (for a single-arm design: `G (1 - exp(-s tau))`).
+    pub fn two_arm_loop(&self) -> Result<TwoArmLoop> {
+        TwoArmLoop::new(
+            self.controller.clone(),
+            self.sensor.clone(),
+            self.sensor_arms,
+            self.loop_delay_s,
+        )
     }
 
     /// The design's name.
@@ -193,18 +242,18 @@ impl System {
     /// unstable (`None` if stable). An error if the verdict cannot be computed or the design
     /// has no loop for `model`.
     pub fn stability_warning(&self, model: Model) -> Result<Option<String>> {
+        if model == Model::Hifi && self.needs_scan() {
+            let r = crate::response::scan::scan(
+                &self.two_arm_loop()?,
+                &crate::response::scan::ScanSettings::default(),
+                &|_, _| {},
+            )?;
+            return Ok((!r.stable).then(|| unstable(&self.design.name, model, r.encirclements)));
+        }
         let lp = self.loop_of(model).ok_or_else(|| no_econ(&self.design))?;
         let grid = GridSettings::default();
         let v = nyquist(&lp, &frequency_grid(&grid, &lp.nulls(grid.f_max)))?;
-        Ok((!v.stable).then(|| {
-            format!(
-                "warning: design '{}' is closed-loop unstable in the {} model (Nyquist: {} \
-                 encirclement(s) of -1); the run will likely diverge",
-                self.design.name,
-                model.name(),
-                v.encirclements
-            )
-        }))
+        Ok((!v.stable).then(|| unstable(&self.design.name, model, v.encirclements)))
     }
 
     /// The simulation of `model` for `duration_s` seconds with noise seed `seed`: the
@@ -212,6 +261,13 @@ impl System {
     /// this system; no Doppler (set [`SimConfig::doppler`]). An error for the economized model
     /// of a design without an economized controller.
     pub fn sim_config(&self, model: Model, duration_s: f64, seed: u64) -> Result<SimConfig> {
+        if self.arms.len() == 2 || self.design.sensor.is_some() {
+            return Err(Error::input(
+                format!("{}: sensor", self.design.origin),
+                "the econ and hifi models simulate one arm with its single-arm sensor; this \
+                 design has two arms or a [sensor] section (the two-arm model is not here yet)",
+            ));
+        }
         let controller = match model {
             Model::Hifi => self.controller.clone(),
             Model::Econ => self
@@ -245,6 +301,37 @@ impl System {
             tau_s: arm.round_trip_s,
         })
     }
+}
+
+fn unstable(name: &str, model: Model, encirclements: i64) -> String {
+    format!(
+        "warning: design '{name}' is closed-loop unstable in the {} model (Nyquist: \
+         {encirclements} encirclement(s) of -1); the run will likely diverge",
+        model.name()
+    )
+}
+
+/// The design's sensor on `arms`: its stated filters (stage expressions) or the defaults.
+fn sensor_of(design: &Design, arms: &Arms) -> Result<AnySensor> {
+    let Some(spec) = &design.sensor else {
+        return Ok(Single.into());
+    };
+    let lti = |e: &Option<crate::design::Expr>| -> Result<Option<Lti>> {
+        e.as_ref().map(|e| e.to_lti(design)).transpose()
+    };
+    let key = |k: &str| format!("{}: sensor.{k}", design.origin);
+    Ok(match spec.kind.as_str() {
+        "dual" => Dual::new(arms, lti(&spec.e)?, &key("e"))?.into(),
+        "modified-dual" => Mdal::new(
+            arms,
+            lti(&spec.e)?,
+            lti(&spec.crossover_c)?,
+            lti(&spec.crossover_d)?,
+            &format!("{}: sensor", design.origin),
+        )?
+        .into(),
+        other => AnySensor::by_name(other, arms, &key("kind"))?,
+    })
 }
 
 fn no_econ(d: &Design) -> Error {

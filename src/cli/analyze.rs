@@ -72,6 +72,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out: Some(args.out.clone()),
         figures: true,
     };
+    // Two-arm and long-arm designs go through the null-aware scan, with a progress bar on a
+    // terminal.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = |done: u64, total: u64| {
+        if tty && total > 0 && (done % (total / 100).max(1) == 0 || done == total) {
+            eprint!("\rscanning: {:3}%", 100 * done / total);
+        }
+    };
+    if let Some(t) = armlock::run::analyze::analyze_two_arm(&req, &bar)? {
+        if tty {
+            eprintln!();
+        }
+        if args.json {
+            println!("{}", t.json);
+        } else {
+            print!("{}", t.analysis.text());
+            println!("wrote {}", args.out.display());
+        }
+        return Ok(());
+    }
     let r = armlock::run::analyze(&req)?;
     if args.json {
         println!("{}", r.json);

@@ -31,9 +31,11 @@
 //! Right-half-plane roots (negative frequencies) are not supported.
 
 mod expr;
+pub mod lisa;
 mod schema;
 
 pub use expr::{is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_POWER};
+pub use lisa::{ArmSpec, Delays, SensorSpec};
 
 use crate::lti::Lti;
 pub use crate::noise::PowerLaw;
@@ -48,6 +50,11 @@ use std::f64::consts::PI;
 pub const PRESETS: &[(&str, &str)] = &[
     ("grace-fo", include_str!("../../designs/grace-fo.toml")),
     ("table2", include_str!("../../designs/table2.toml")),
+    ("lisa-mdal", include_str!("../../designs/lisa-mdal.toml")),
+    (
+        "lisa-mdal-2.5gm",
+        include_str!("../../designs/lisa-mdal-2.5gm.toml"),
+    ),
 ];
 
 /// The default design's name (`grace-fo`).
@@ -379,8 +386,16 @@ pub struct Design {
     pub controller: Expr,
     /// The economized model's controller, if the design states one.
     pub economized_controller: Option<Expr>,
-    /// The link.
+    /// The link (with `[[arms]]`, `tau_s` is the first arm's round trip).
     pub link: Link,
+    /// The arms from `[[arms]]` (one-way times); empty: one arm of round trip `link.tau_s`.
+    pub arms: Vec<ArmSpec>,
+    /// The `[sensor]` section (`None`: the single arm).
+    pub sensor: Option<SensorSpec>,
+    /// Pure loop delays (`[delays]`, default 0).
+    pub delays: Delays,
+    /// The `[requirements]` the analysis judges (default none).
+    pub requirements: crate::requirements::Requirements,
     /// The repeater's controller.
     pub repeater: Repeater,
     /// The actuator.
@@ -482,6 +497,28 @@ impl Design {
             "link.economized: zero {} Hz, poles {:?} Hz",
             l.economized.zero_hz, l.economized.poles_hz
         );
+        for (i, a) in self.arms.iter().enumerate() {
+            let _ = writeln!(o, "arms[{i}] ({}): one way {} s", a.name, a.tau_s);
+        }
+        if let Some(sn) = &self.sensor {
+            let f = |e: &Option<Expr>| e.as_ref().map_or("default".to_string(), Expr::to_string);
+            let _ = writeln!(
+                o,
+                "sensor: {} (e: {}, crossover_c: {}, crossover_d: {})",
+                sn.kind,
+                f(&sn.e),
+                f(&sn.crossover_c),
+                f(&sn.crossover_d)
+            );
+        }
+        if self.delays != Delays::default() {
+            let d = &self.delays;
+            let _ = writeln!(
+                o,
+                "delays: actuator {} s, phasemeter {} s, transponder {} s",
+                d.actuator_s, d.phasemeter_s, d.transponder_s
+            );
+        }
         let _ = writeln!(o, "repeater: ugf {} Hz", self.repeater.ugf_hz);
         let _ = writeln!(o, "actuator: pole {} Hz", self.actuator.pole_hz);
         for (n, src) in [("laser", &self.noise.laser), ("shot", &self.noise.shot)] {
@@ -559,7 +596,8 @@ mod tests {
         for n in preset_names() {
             let d = Design::preset(n).unwrap();
             assert_eq!(d.name, n);
-            assert!(d.economized_controller.is_some());
+            // The GRACE-FO presets have an economized model; the LISA ones two arms.
+            assert!(d.economized_controller.is_some() || d.arms.len() == 2);
         }
     }
 

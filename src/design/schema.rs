@@ -4,6 +4,7 @@
 //! path toml reports; validation errors name the key path (`stages.G1.poles_hz[1]`).
 
 use super::expr::{is_valid_name, Expr};
+use super::lisa::{Delays, RawArm, RawSensor};
 use super::{
     Actuator, Convention, Design, Link, Noise, NoiseSource, Repeater, Root, SimSettings, Stage,
     ZpkStage,
@@ -22,8 +23,12 @@ struct RawDesign {
     controller: String,
     economized_controller: Option<String>,
     stages: BTreeMap<String, RawStage>,
+    link: Option<Link>,
+    arms: Option<Vec<RawArm>>,
+    sensor: Option<RawSensor>,
     #[serde(default)]
-    link: Link,
+    delays: Delays,
+    requirements: Option<crate::requirements::Requirements>,
     #[serde(default)]
     repeater: Repeater,
     #[serde(default)]
@@ -184,7 +189,8 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
         None => None,
     };
 
-    let link = raw.link;
+    let link_given = raw.link.is_some();
+    let mut link = raw.link.unwrap_or_default();
     v.positive("link.tau_s", link.tau_s)?;
     v.positive("link.economized.zero_hz", link.economized.zero_hz)?;
     if link.economized.poles_hz.is_empty() {
@@ -212,6 +218,15 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
     }
     v.positive("sim.guard_hz", sim.guard_hz)?;
 
+    let arms = v.arms(raw.arms, link_given, &mut link)?;
+    let sensor = match raw.sensor {
+        Some(rs) => Some(v.sensor(rs, &arms, &stages)?),
+        None => None,
+    };
+    v.delays(&raw.delays)?;
+    let requirements = raw.requirements.unwrap_or_default();
+    requirements.validate(origin)?;
+
     let name = raw.name.unwrap_or_else(|| {
         std::path::Path::new(origin)
             .file_stem()
@@ -225,6 +240,10 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
         controller,
         economized_controller,
         link,
+        arms,
+        sensor,
+        delays: raw.delays,
+        requirements,
         repeater: raw.repeater,
         actuator: raw.actuator,
         noise: raw.noise,
@@ -326,14 +345,14 @@ fn locate(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
     Some(v.span())
 }
 
-struct Validator<'a> {
+pub(super) struct Validator<'a> {
     origin: &'a str,
     text: &'a str,
 }
 
 impl Validator<'_> {
     /// An error at `path`, with its line and column and an excerpt when it can be found.
-    fn err(&self, path: &str, message: impl Into<String>) -> Error {
+    pub(super) fn err(&self, path: &str, message: impl Into<String>) -> Error {
         let message = message.into();
         match locate(self.text, path) {
             Some(s) => {
@@ -347,7 +366,7 @@ impl Validator<'_> {
         }
     }
 
-    fn finite(&self, path: &str, x: f64) -> Result<()> {
+    pub(super) fn finite(&self, path: &str, x: f64) -> Result<()> {
         if x.is_finite() {
             Ok(())
         } else {
@@ -355,7 +374,7 @@ impl Validator<'_> {
         }
     }
 
-    fn positive(&self, path: &str, x: f64) -> Result<()> {
+    pub(super) fn positive(&self, path: &str, x: f64) -> Result<()> {
         self.finite(path, x)?;
         if x > 0.0 {
             Ok(())
@@ -510,7 +529,12 @@ impl Validator<'_> {
         Error::input(origin, e.to_string())
     }
 
-    fn expr(&self, path: &str, text: &str, stages: &BTreeMap<String, Stage>) -> Result<Expr> {
+    pub(super) fn expr(
+        &self,
+        path: &str,
+        text: &str,
+        stages: &BTreeMap<String, Stage>,
+    ) -> Result<Expr> {
         let e = Expr::parse(text).map_err(|e| self.expr_err(path, &e))?;
         for n in e.stage_names() {
             if !stages.contains_key(n) {

@@ -198,3 +198,163 @@ pub fn time_response(
         .collect();
     TimeResponse { t, y }
 }
+
+/// The analysis of a two-arm (or long single-arm) loop by the null-aware scan: what
+/// `armlock analyze` writes as `summary.json` for such designs.
+#[derive(Debug, Clone, Serialize)]
+pub struct TwoArmAnalysis {
+    /// The design's name.
+    pub design: String,
+    /// Where it came from.
+    pub origin: String,
+    /// The sensor's name.
+    pub sensor: String,
+    /// One-way times of arm 13 and arm 12 (s).
+    pub arms_one_way_s: [f64; 2],
+    /// `tbar = tau_12 + tau_13` (s).
+    pub tbar_s: f64,
+    /// `2 dtau` (s).
+    pub two_dtau_s: f64,
+    /// The pure loop delay (s).
+    pub loop_delay_s: f64,
+    /// The open loop in words.
+    pub description: String,
+    /// Every crossing counted and summarised, the exact Nyquist verdict, amplification.
+    pub scan: super::scan::ScanReport,
+    /// The eq. 34 budget's margin against the TDI capability `(f, margin)` at 3 mHz and 1 Hz
+    /// (LISA.md section 4's noise levels).
+    pub tdi_margins: Vec<(f64, f64)>,
+    /// The design's requirements judged.
+    pub requirements: Vec<crate::requirements::Verdict>,
+    /// Scan settings used.
+    pub settings: super::scan::ScanSettings,
+    /// armlock version.
+    pub version: String,
+}
+
+/// Scans `lp` (the system's loop) and judges `req`: the smallest phase margin over every
+/// crossing, the largest amplification, the lower UGF, the eq. 34 ASD against the curves.
+pub fn analyze_two_arm(
+    sys: &crate::system::System,
+    settings: &super::scan::ScanSettings,
+    progress: &dyn Fn(u64, u64),
+) -> crate::Result<TwoArmAnalysis> {
+    let lp = sys.two_arm_loop()?;
+    let scan = super::scan::scan(&lp, settings, progress)?;
+    let noise = MdalNoise::default();
+    let tdi_margins = [3e-3, 1.0]
+        .iter()
+        .map(|&f| (f, tdi_margin(&lp, &noise, f)))
+        .collect();
+    let asd = |f: f64| mdal_budget(&lp, &noise, f).total;
+    let sup = |f: f64| (1.0 + lp.open_loop(f)).norm();
+    let m = crate::requirements::Measured {
+        min_phase_margin_deg: scan.worst.first().map(|c| c.phase_margin_deg),
+        max_noise_amplification: Some(scan.max_amplification),
+        lower_ugf_hz: scan.lower_ugf.map(|c| c.f),
+        pulling_hz: None,
+        asd: Some(&asd),
+        suppression: Some(&sup),
+    };
+    let requirements = crate::requirements::judge(&sys.design.requirements, &m)?;
+    let a = lp.arms();
+    Ok(TwoArmAnalysis {
+        design: sys.design.name.clone(),
+        origin: sys.design.origin.clone(),
+        sensor: crate::sensor::Sensor::name(lp.sensor()).to_string(),
+        arms_one_way_s: [a.tau_13, a.tau_12],
+        tbar_s: a.tbar(),
+        two_dtau_s: 2.0 * a.dtau(),
+        loop_delay_s: lp.loop_delay(),
+        description: "L = G * P_k * exp(-s tau_loop), exact arm delays".to_string(),
+        scan,
+        tdi_margins,
+        requirements,
+        settings: settings.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    })
+}
+
+impl TwoArmAnalysis {
+    /// The terminal summary: verdict, UGFs, crossings, worst margins, amplification, gains.
+    pub fn text(&self) -> String {
+        use std::fmt::Write;
+        let s = &self.scan;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "design {} ({}): sensor {}, arms {:.6} s + {:.6} s one way (tbar {:.4} s, \
+             2 dtau {:.4} s), loop delay {:.3e} s",
+            self.design,
+            self.origin,
+            self.sensor,
+            self.arms_one_way_s[0],
+            self.arms_one_way_s[1],
+            self.tbar_s,
+            self.two_dtau_s,
+            self.loop_delay_s
+        );
+        let _ = writeln!(
+            o,
+            "Nyquist (exact through every null): {} ({} clockwise encirclement(s) of -1)",
+            if s.stable { "STABLE" } else { "UNSTABLE" },
+            s.encirclements
+        );
+        let ugf = |c: &Option<super::scan::ScanCrossing>| {
+            c.map_or("none".to_string(), |c| {
+                format!("{:.6e} Hz (margin {:.1} deg)", c.f, c.phase_margin_deg)
+            })
+        };
+        let _ = writeln!(
+            o,
+            "unity-gain crossings: {}; lower {}; upper {}",
+            s.crossings,
+            ugf(&s.lower_ugf),
+            ugf(&s.upper_ugf)
+        );
+        let _ = writeln!(o, "lowest phase margins:");
+        for c in s.worst.iter().take(5) {
+            let _ = writeln!(o, "  {:8.2} deg at {:.6e} Hz", c.phase_margin_deg, c.f);
+        }
+        let _ = writeln!(
+            o,
+            "by decade (f_lo: crossings, worst margin, max |1/(1+L)|):"
+        );
+        for b in s.bands.values().filter(|b| b.crossings > 0) {
+            let w = b.worst.map_or(f64::NAN, |c| c.phase_margin_deg);
+            let _ = writeln!(
+                o,
+                "  {:9.1e} Hz: {:7} crossings, {:7.2} deg, {:.3}",
+                b.f_lo, b.crossings, w, b.max_amplification
+            );
+        }
+        let _ = writeln!(
+            o,
+            "largest noise amplification |1/(1+L)|: {:.3} at {:.6e} Hz",
+            s.max_amplification, s.max_amplification_f
+        );
+        for g in &s.named {
+            let _ = writeln!(
+                o,
+                "at {} Hz: |L| = {:.6e}, |G| = {:.6e}, suppression {:.6e}",
+                g.f, g.open_loop, g.controller, g.suppression
+            );
+        }
+        for (f, m) in &self.tdi_margins {
+            let _ = writeln!(o, "margin against TDI capability at {f} Hz: {m:.3}");
+        }
+        for v in &self.requirements {
+            let _ = writeln!(
+                o,
+                "requirement {}: {} (measured {:.4e}, limit {:.4e}, margin {:.3}{})",
+                v.name,
+                if v.pass { "PASS" } else { "FAIL" },
+                v.measured,
+                v.limit,
+                v.margin,
+                v.f.map_or(String::new(), |f| format!(" at {f:.3e} Hz"))
+            );
+        }
+        o
+    }
+}

@@ -204,3 +204,47 @@ pub fn budget_csv(b: &NoiseBudget) -> String {
     }
     s
 }
+
+/// The scan analysis of a two-arm (or long-arm) design and what was written.
+#[derive(Debug, Clone)]
+pub struct TwoArmResult {
+    /// The design's system.
+    pub system: System,
+    /// The analysis (serialised as `summary.json`).
+    pub analysis: crate::response::lisa::TwoArmAnalysis,
+    /// `summary.json`'s text.
+    pub json: String,
+    /// The files written (empty without `out`).
+    pub files: Vec<PathBuf>,
+}
+
+/// The null-aware scan analysis of `req`'s design if it needs one
+/// ([`System::needs_scan`]: two arms, a sensor, a long arm), else `None` (use [`analyze`]).
+/// `progress(done, total)` is called as the scan walks. The Doppler and grid settings of
+/// `req` do not apply; `summary.json` is written to `req.out`.
+pub fn analyze_two_arm(
+    req: &AnalyzeRequest,
+    progress: &dyn Fn(u64, u64),
+) -> Result<Option<TwoArmResult>> {
+    let (_, system) = resolve_design(&req.design, &req.overrides)?;
+    if !system.needs_scan() {
+        return Ok(None);
+    }
+    let settings = crate::response::scan::ScanSettings::default();
+    let a = crate::response::lisa::analyze_two_arm(&system, &settings, progress)?;
+    let json = serde_json::to_string_pretty(&a)
+        .map_err(|e| Error::failed(format!("serialising summary.json: {e}")))?;
+    let mut files = Vec::new();
+    if let Some(out) = &req.out {
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let path = out.join("summary.json");
+        std::fs::write(&path, &json).map_err(|e| Error::io(&path, e))?;
+        files.push(path);
+    }
+    Ok(Some(TwoArmResult {
+        system,
+        analysis: a,
+        json,
+        files,
+    }))
+}
