@@ -48,8 +48,12 @@ fn presets_match_independent_table2_evaluation() {
 
 #[test]
 fn preset_table_and_names_agree() {
-    assert_eq!(preset_names(), vec!["grace-fo", "table2"]);
-    for (n, text) in PRESETS {
+    assert_eq!(
+        preset_names(),
+        vec!["grace-fo", "table2", "lisa-mdal", "lisa-mdal-2.5gm"]
+    );
+    // The GRACE-FO presets state every single-arm section (the LISA ones: tests/it/lisa.rs).
+    for (n, text) in PRESETS.iter().filter(|(n, _)| !n.starts_with("lisa")) {
         let d = Design::from_toml_str(text, "x.toml").unwrap();
         assert_eq!(&d.name, n);
         assert!(!d.description.is_empty());

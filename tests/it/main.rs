@@ -13,6 +13,7 @@ mod doppler_chain;
 mod doppler_cli;
 mod filter_decimate;
 mod filter_discretise;
+mod lisa;
 mod lisa_core;
 mod noise_sources;
 mod output_ensemble;
