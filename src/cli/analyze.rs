@@ -76,7 +76,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // terminal.
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let bar = |done: u64, total: u64| {
-        if tty && total > 0 && (done % (total / 100).max(1) == 0 || done == total) {
+        // The scan reports every 65,536 evaluations: cheap enough to print each time.
+        if tty && total > 0 {
             eprint!("\rscanning: {:3}%", 100 * done / total);
         }
     };
