@@ -16,10 +16,38 @@ pub struct Args {
     /// The design under study: a preset name or a design file.
     #[arg(long, default_value = "grace-fo")]
     pub design: String,
+    /// A second report instead of the GRACE-FO paper's: `lisa-mdal` (the LISA white paper's
+    /// MDAL loop; docs/lisa.md).
+    #[arg(long)]
+    pub study: Option<String>,
 }
 
 /// Runs the reproduction.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(study) = &args.study {
+        if study != "lisa-mdal" {
+            return Err(armlock::Error::input(
+                "--study",
+                format!("unknown study {study:?}; expected lisa-mdal"),
+            )
+            .into());
+        }
+        let t0 = Instant::now();
+        let tty = std::io::stderr().is_terminal();
+        let progress = move |msg: &str| {
+            if tty {
+                eprintln!("[{:6.1} s] {msg}", t0.elapsed().as_secs_f64());
+            }
+        };
+        let files = armlock::report::lisa::reproduce(&args.out, &progress)?;
+        println!(
+            "wrote {} ({} files) in {:.1} s",
+            args.out.join("report.md").display(),
+            files.len(),
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let opts = armlock::report::Options {
         out: args.out,
         quick: args.quick,

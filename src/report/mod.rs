@@ -13,6 +13,7 @@
 
 pub mod claims;
 pub mod freq;
+pub mod lisa;
 pub mod metrics;
 pub mod page;
 pub mod runs;

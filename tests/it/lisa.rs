@@ -285,3 +285,41 @@ fn lisa_mdal_analysis_judges_its_requirements() {
     assert_eq!(a.scan.stable, a.scan.encirclements == 0);
     assert!(a.text().contains("UNSTABLE") != a.scan.stable);
 }
+
+#[test]
+fn the_lisa_study_report_writes_its_figures_and_claims() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = armlock::report::lisa::reproduce(dir.path(), &|_| {}).unwrap();
+    for stem in [
+        "fig19_sensors",
+        "fig22_acquisition",
+        "fig23_budget",
+        "fig26_27_loop",
+    ] {
+        assert!(dir.path().join(format!("{stem}.svg")).exists(), "{stem}");
+    }
+    assert!(files.iter().any(|p| p.ends_with("report.md")));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let claims = v["claims"].as_array().unwrap();
+    // Every claim carries the paper's value, ours and an agreement; a difference has a reason.
+    for c in claims {
+        let ag = c["agreement"].as_str().unwrap();
+        assert!(["agrees", "differs", "not comparable"].contains(&ag), "{c}");
+        if ag != "agrees" {
+            assert!(!c["reason"].as_str().unwrap().is_empty(), "{c}");
+        }
+    }
+    // The stability claim follows the scan's verdict; the time domain is a labelled gap.
+    let stab = v["analyses"][0]["scan"]["stable"].as_bool().unwrap();
+    let row = &claims[0];
+    assert_eq!(row["agreement"] == "agrees", stab);
+    assert!(v["time_domain"].as_str().unwrap().starts_with("GAP"));
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert_eq!(
+        md.matches("\n| ").count(),
+        claims.len() + 1,
+        "one row per claim + header"
+    );
+}
