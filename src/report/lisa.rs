@@ -301,8 +301,9 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
             "5",
             format!("{:.2}", tdi(m, 1)),
             rel(tdi(m, 1), 5.0, 0.1),
-            "our 1 Hz budget is set by the sensing noises through G/(1+L) S_M; LISA.md's motion \
-             shape is unverified; E = 1. Unresolved",
+            "laser-limited (the sensing noises are orders below, fig23): the margin is the \
+             suppression |1+L(1 Hz)|, lowered by the MDAL response near the dual sensor's \
+             first null 1/(2 dtau) with E = 1. Unresolved",
         ),
         claim(
             "TDI margins at 2 dtau = 0.026 s (Table 11)",
@@ -313,7 +314,9 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
             } else {
                 "differs"
             },
-            "1 Hz agrees within 7 %; at 3 mHz our E = 1 budget stays laser-limited",
+            "1 Hz agrees within 10 %; at 3 mHz ours stays laser-limited: the paper's 1.8 needs a \
+             sensing-noise term through E/(s dtau) larger than the laser's, and ours (E = 1, \
+             LISA.md's levels) is orders smaller. Unresolved",
         ),
         claim(
             "lisa-mdal-2.5gm (controller kept)",
