@@ -90,6 +90,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .as_deref()
         .map(super::judge::load_file)
         .transpose()?;
+    // Two-arm and long-arm designs go through the null-aware scan, with a progress bar on a
+    // terminal.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = |done: u64, total: u64| {
+        // The scan reports every 65,536 evaluations: cheap enough to print each time.
+        if tty && total > 0 {
+            eprint!("\rscanning: {:3}%", 100 * done / total);
+        }
+    };
+    if let Some(t) = armlock::run::analyze::analyze_two_arm(&req, &bar)? {
+        if tty {
+            eprintln!();
+        }
+        if args.json {
+            println!("{}", t.json);
+        } else {
+            print!("{}", t.analysis.text());
+            println!("wrote {}", args.out.display());
+        }
+        return Ok(());
+    }
     let r = armlock::run::analyze(&req)?;
     let reqs = match file_req {
         Some(q) => q,
