@@ -14,6 +14,7 @@ mod doppler_cli;
 mod filter_decimate;
 mod filter_discretise;
 mod lisa_core;
+mod lisa_sim;
 mod noise_sources;
 mod output_ensemble;
 mod output_memory;
