@@ -143,7 +143,7 @@ impl LagrangeDelay {
         let len = (max_delay.ceil() as usize + lagrange.half() + 2).next_power_of_two();
         Ok(LagrangeDelay {
             lagrange,
-            buf: vec![0.0; len],
+            buf: vec![0.0; 2 * len],
             mask: len - 1,
             head: 0,
             max_delay,
@@ -158,15 +158,19 @@ impl LagrangeDelay {
         &self.lagrange
     }
 
-    /// Ring-buffer length in samples (the memory is 8 bytes each).
+    /// Ring-buffer length in samples (stored twice, mirrored: the memory is 16 bytes each).
     pub fn capacity(&self) -> usize {
-        self.buf.len()
+        self.mask + 1
     }
 
     /// Appends the newest sample.
     #[inline]
     pub fn push(&mut self, x: f64) {
-        self.buf[self.head & self.mask] = x;
+        // Mirrored: every sample is stored at i and i + len, so any window of <= len samples
+        // is one contiguous slice (the dot product vectorises, no index masking per tap).
+        let i = self.head & self.mask;
+        self.buf[i] = x;
+        self.buf[i + self.mask + 1] = x;
         self.head = self.head.wrapping_add(1);
     }
 
@@ -197,12 +201,22 @@ impl LagrangeDelay {
         let n = self.lagrange.order() + 1;
         // i0 = newest - int; the first point is i0 - (h - 1).
         let newest = self.head.wrapping_sub(1);
-        let first = newest.wrapping_sub(self.cached_int + h - 1);
-        let mut acc = 0.0;
-        for (k, wk) in self.w[..n].iter().enumerate() {
-            acc += wk * self.buf[first.wrapping_add(k) & self.mask];
+        let first = newest.wrapping_sub(self.cached_int + h - 1) & self.mask;
+        let x = &self.buf[first..first + n];
+        // Four partial sums (n = N + 1 is even; order 31 gives 8 chunks of 4).
+        let mut acc = [0.0; 4];
+        let (wc, xc) = (self.w[..n].chunks_exact(4), x.chunks_exact(4));
+        let (wr, xr) = (wc.remainder(), xc.remainder());
+        for (w4, x4) in wc.zip(xc) {
+            for k in 0..4 {
+                acc[k] += w4[k] * x4[k];
+            }
         }
-        acc
+        let mut tail = 0.0;
+        for (w1, x1) in wr.iter().zip(xr) {
+            tail += w1 * x1;
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
     }
 
     /// Estimates the signal `delay` samples before the newest one (clamped to `[h, max_delay]`).
