@@ -41,7 +41,7 @@ pub struct Lagrange {
 impl Lagrange {
     /// An interpolator of odd `order` in `1 ..= 63` (31 is LISA's usual choice).
     pub fn new(order: usize) -> Result<Self> {
-        if order % 2 == 0 || order == 0 || order > MAX_ORDER {
+        if order.is_multiple_of(2) || order == 0 || order > MAX_ORDER {
             return Err(Error::input(
                 "lagrange order",
                 format!("expected an odd order in 1..={MAX_ORDER}, got {order}"),
