@@ -19,6 +19,7 @@ mod fuzz;
 mod hardening;
 mod lisa;
 mod lisa_core;
+mod lisa_sim;
 mod noise_sources;
 mod output_ensemble;
 mod output_memory;
