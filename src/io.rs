@@ -83,7 +83,11 @@ where
     refuse_symlink(path)?;
     let tmp = tmp_path(path);
     let result = (|| {
-        let file = create_new_file(&tmp)?;
+        // Errors name the file the caller asked for, not its temporary.
+        let file = create_new_file(&tmp).map_err(|e| match e {
+            Error::Io { source, .. } => Error::io(path, source),
+            other => other,
+        })?;
         write(file).map_err(|e| Error::io(path, e))?;
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
     })();

@@ -139,6 +139,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for file in &args.files {
         traces.extend(read_traces(file, &args.channels, args.sample_rate)?);
     }
+    // Without --channel every channel is estimated: a constant one (no Doppler in the run)
+    // is left out with a note; a channel asked for by name must vary.
+    if args.channels.is_empty() && traces.len() > 1 {
+        traces.retain(|t| match armlock::spectral::check_varies(&t.x, &t.name) {
+            Ok(()) => true,
+            Err(e) => {
+                eprintln!("note: skipping {e}");
+                false
+            }
+        });
+    }
     let mut planner = WelchPlanner::new();
     let mut spectra = Vec::with_capacity(traces.len());
     for t in &traces {

@@ -101,7 +101,7 @@ pub struct Args {
     pub guard: Option<f64>,
     /// Replace a previous run in --out (only the files it lists) and allow outputs over
     /// the size limit.
-    #[arg(long)]
+    #[arg(long, help_heading = OUTPUTS)]
     pub force: bool,
 }
 

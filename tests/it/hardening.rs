@@ -271,6 +271,13 @@ fn huge_tau_or_frequency_range_is_refused_before_allocating() {
     // The default analysis of the presets is within the limits.
     for name in armlock::design::preset_names() {
         let d = Design::preset(name).unwrap();
+        // LISA's 33 s arms are analysed by the null-aware scan, not on a grid.
+        if armlock::system::System::from_design(&d)
+            .unwrap()
+            .needs_scan()
+        {
+            continue;
+        }
         check_grid(&s, Some(d.link.tau_s)).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
 }

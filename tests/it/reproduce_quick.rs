@@ -131,7 +131,9 @@ fn quick_reproduction_is_complete_and_consistent() {
         );
         let m = armlock::sim::output::Manifest::read(&rd.join("manifest.json")).unwrap();
         // One output per decimation factor of inputs (give or take the last one).
-        let expect = m.samples_simulated as f64 * m.save_rate_hz / m.info.sample_rate_hz;
+        // A diverged run also flushes the decimator (its samples after the divergence).
+        let expect = m.samples_simulated as f64 * m.save_rate_hz / m.info.sample_rate_hz
+            + m.samples_after_divergence.unwrap_or(0) as f64;
         assert!(
             (m.samples_saved as f64 - expect).abs() <= 1.0,
             "{r}: {} saved",
