@@ -21,6 +21,9 @@
 //! ```
 
 use crate::{Error, Result};
+use crate::response::budget::{noise_budget, BudgetInputs};
+use crate::response::Loop;
+use crate::study::metrics::Metrics;
 use serde::{Deserialize, Serialize};
 
 /// An ASD curve `level * (1 + (corner_hz/f)^power)^exponent` over a band, judged as an
@@ -95,6 +98,21 @@ pub struct Requirements {
     /// Minimum suppression in bands.
     #[serde(default)]
     pub min_suppression: Vec<BandSuppression>,
+    /// The closed loop must be stable (Nyquist) when `true`.
+    #[serde(default)]
+    pub stable: Option<bool>,
+    /// Allowed range of the phase margin at the lower UGF (deg).
+    #[serde(default)]
+    pub lower_pm_deg: Option<Range>,
+    /// Allowed range of the upper (highest) unity-gain frequency (Hz).
+    #[serde(default)]
+    pub upper_ugf_hz: Option<Range>,
+    /// Minimum number of arm nulls below the upper UGF.
+    #[serde(default)]
+    pub min_nulls_bridged: Option<usize>,
+    /// Maximum noise enhancement `max 20 log10 |1/(1+L)|` (dB).
+    #[serde(default)]
+    pub max_enhancement_db: Option<f64>,
 }
 
 /// A resolved curve: `level * (1 + (corner/f)^power)^exponent`.
@@ -256,14 +274,28 @@ impl Requirements {
                 }
             }
         }
-        if let Some(r) = self.lower_ugf_hz {
+        for (name, r) in [
+            ("lower_ugf_hz", self.lower_ugf_hz),
+            ("upper_ugf_hz", self.upper_ugf_hz),
+            ("lower_pm_deg", self.lower_pm_deg),
+        ] {
+            let Some(r) = r else { continue };
             if r.min.is_some_and(|v| v.is_nan() || v <= 0.0)
                 || r.max.is_some_and(|v| v.is_nan() || v <= 0.0)
                 || matches!((r.min, r.max), (Some(a), Some(b)) if a > b)
             {
+                let unit = if name.ends_with("deg") { "deg" } else { "Hz" };
                 return Err(Error::input(
-                    k("lower_ugf_hz"),
-                    "expected 0 < min <= max (Hz)",
+                    k(name),
+                    format!("expected 0 < min <= max ({unit})"),
+                ));
+            }
+        }
+        if let Some(v) = self.max_enhancement_db {
+            if !v.is_finite() {
+                return Err(Error::input(
+                    k("max_enhancement_db"),
+                    format!("expected a finite number (dB), got {v}"),
                 ));
             }
         }
@@ -416,6 +448,125 @@ pub fn judge(r: &Requirements, m: &Measured) -> Result<Vec<Verdict>> {
                 margin: ratio,
                 f: Some(f),
             });
+        }
+    }
+    Ok(v)
+}
+
+/// A range verdict: margin `min(x/min, max/x)` (> 1 inside).
+fn range_verdict(name: &str, x: f64, rg: Range) -> Verdict {
+    let lo = rg.min.map_or(f64::INFINITY, |a| x / a);
+    let hi = rg.max.map_or(f64::INFINITY, |b| b / x);
+    Verdict {
+        name: name.into(),
+        pass: lo >= 1.0 && hi >= 1.0,
+        measured: x,
+        limit: if lo < hi {
+            rg.min.unwrap_or(0.0)
+        } else {
+            rg.max.unwrap_or(0.0)
+        },
+        margin: lo.min(hi),
+        f: None,
+    }
+}
+
+/// A requirement whose measurement does not exist (no crossing, unstable loop): fails.
+fn missing(name: &str, limit: f64) -> Verdict {
+    Verdict {
+        name: name.into(),
+        pass: false,
+        measured: f64::NAN,
+        limit,
+        margin: 0.0,
+        f: None,
+    }
+}
+
+/// Judges a design's [`Metrics`] (and its delayed loop `lp`, for the band suppressions and,
+/// with `budget`, the curves against the predicted locked noise: the budget's total) against
+/// every requirement of `r`. Unlike [`judge`], a requirement whose measurement is missing
+/// (e.g. no lower UGF) fails instead of being skipped.
+pub fn judge_metrics(
+    r: &Requirements,
+    m: &Metrics,
+    lp: &Loop,
+    budget: Option<&BudgetInputs>,
+) -> Result<Vec<Verdict>> {
+    let enh = m.max_enhancement_db.map(|d| 10f64.powf(d / 20.0));
+    let sup = |f: f64| 1.0 / lp.closed_loop(f).norm();
+    let asd = |f: f64| match budget {
+        Some(b) => noise_budget(lp, b, &[f]).total[0],
+        None => f64::NAN,
+    };
+    let measured = Measured {
+        min_phase_margin_deg: m.min_pm_deg,
+        max_noise_amplification: enh,
+        lower_ugf_hz: m.lower_ugf_hz,
+        pulling_hz: m.pulling_hz,
+        asd: budget.map(|_| &asd as &dyn Fn(f64) -> f64),
+        suppression: Some(&sup),
+    };
+    let mut v = judge(r, &measured)?;
+    let pairs: [(&str, Option<f64>, bool); 4] = [
+        ("min_phase_margin_deg", r.min_phase_margin_deg, m.min_pm_deg.is_none()),
+        ("max_noise_amplification", r.max_noise_amplification, enh.is_none()),
+        ("max_pulling_hz", r.max_pulling_hz, m.pulling_hz.is_none()),
+        (
+            "lower_ugf_hz",
+            r.lower_ugf_hz.map(|g| g.min.or(g.max).unwrap_or(0.0)),
+            m.lower_ugf_hz.is_none(),
+        ),
+    ];
+    for (name, lim, absent) in pairs {
+        if let (Some(l), true) = (lim, absent) {
+            v.push(missing(name, l));
+        }
+    }
+    if let Some(want) = r.stable {
+        let ok = m.stable == Some(want);
+        v.push(Verdict {
+            name: "stable".into(),
+            pass: ok,
+            measured: m.stable.map_or(f64::NAN, |s| if s { 1.0 } else { 0.0 }),
+            limit: if want { 1.0 } else { 0.0 },
+            margin: if ok { 1.0 } else { 0.0 },
+            f: None,
+        });
+    }
+    for (name, rg, x) in [
+        ("lower_pm_deg", r.lower_pm_deg, m.lower_pm_deg),
+        ("upper_ugf_hz", r.upper_ugf_hz, m.upper_ugf_hz),
+    ] {
+        match (rg, x) {
+            (Some(rg), Some(x)) => v.push(range_verdict(name, x, rg)),
+            (Some(rg), None) => v.push(missing(name, rg.min.or(rg.max).unwrap_or(0.0))),
+            _ => {}
+        }
+    }
+    if let Some(n) = r.min_nulls_bridged {
+        let x = m.nulls_bridged.unwrap_or(0) as f64;
+        v.push(Verdict {
+            name: "min_nulls_bridged".into(),
+            pass: x >= n as f64,
+            measured: x,
+            limit: n as f64,
+            margin: if n == 0 { f64::INFINITY } else { x / n as f64 },
+            f: None,
+        });
+    }
+    if let Some(l) = r.max_enhancement_db {
+        match m.max_enhancement_db {
+            // In dB the margin is a difference: 1 + (limit - measured)/20 dB keeps "> 1 passes".
+            Some(x) => v.push(Verdict {
+                name: "max_enhancement_db".into(),
+                pass: x <= l,
+                measured: x,
+                limit: l,
+                margin: 10f64.powf((l - x) / 20.0),
+                f: m.max_enhancement_hz,
+            }),
+            None => v.push(missing("max_enhancement_db", l)),
         }
     }
     Ok(v)

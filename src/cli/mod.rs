@@ -2,11 +2,13 @@
 
 mod analyze;
 mod asd;
+mod compare;
 mod design;
 mod doppler;
 mod reproduce;
 mod simulate;
 mod sweep;
+mod tune;
 
 use clap::{Parser, Subcommand};
 
@@ -35,6 +37,10 @@ enum Command {
     /// Figures of merit over a grid of design values (`--vary KEY=a:b:n[:log]`); `merge`
     /// joins shards.
     Sweep(sweep::Args),
+    /// Values of `--free` keys that meet `--requirements` and maximise `--objective`.
+    Tune(tune::Args),
+    /// Designs side by side: figures of merit with differences, overlay figures.
+    Compare(compare::Args),
 }
 
 /// `--set KEY=VALUE` as a `(key, value)` pair (the value is read later, as TOML).
@@ -54,6 +60,8 @@ pub fn main() -> i32 {
         Command::Doppler(a) => doppler::run(a),
         Command::Asd(a) => asd::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Tune(a) => tune::run(a),
+        Command::Compare(a) => compare::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -16,6 +16,8 @@ pub mod grid;
 pub mod metrics;
 pub mod sweep;
 pub mod time;
+pub mod tune;
+pub mod compare;
 
 pub use grid::{Axis, Grid, MAX_POINTS};
 pub use metrics::{design_metrics, metrics, MetricSettings, Metrics, PullingSpectrum, Status};
