@@ -20,10 +20,10 @@
 //! band_hz = [1e-4, 1.0]
 //! ```
 
-use crate::{Error, Result};
 use crate::response::budget::{noise_budget, BudgetInputs};
 use crate::response::Loop;
 use crate::study::metrics::Metrics;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// An ASD curve `level * (1 + (corner_hz/f)^power)^exponent` over a band, judged as an
@@ -509,8 +509,16 @@ pub fn judge_metrics(
     };
     let mut v = judge(r, &measured)?;
     let pairs: [(&str, Option<f64>, bool); 4] = [
-        ("min_phase_margin_deg", r.min_phase_margin_deg, m.min_pm_deg.is_none()),
-        ("max_noise_amplification", r.max_noise_amplification, enh.is_none()),
+        (
+            "min_phase_margin_deg",
+            r.min_phase_margin_deg,
+            m.min_pm_deg.is_none(),
+        ),
+        (
+            "max_noise_amplification",
+            r.max_noise_amplification,
+            enh.is_none(),
+        ),
         ("max_pulling_hz", r.max_pulling_hz, m.pulling_hz.is_none()),
         (
             "lower_ugf_hz",

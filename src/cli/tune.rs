@@ -5,7 +5,9 @@ use armlock::design::Design;
 use armlock::requirements::{Requirements, Verdict};
 use armlock::study::compare::compare;
 use armlock::study::metrics::MetricSettings;
-use armlock::study::tune::{round_sig, tune, tuned_text, Free, Objective, Point, Problem, OBJECTIVES};
+use armlock::study::tune::{
+    round_sig, tune, tuned_text, Free, Objective, Point, Problem, OBJECTIVES,
+};
 use armlock::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
@@ -68,7 +70,12 @@ fn verdict_rows(b: &[Verdict], a: &[Verdict]) -> String {
 }
 
 fn status(p: &Point) -> String {
-    let failed: Vec<&str> = p.verdicts.iter().filter(|v| !v.pass).map(|v| v.name.as_str()).collect();
+    let failed: Vec<&str> = p
+        .verdicts
+        .iter()
+        .filter(|v| !v.pass)
+        .map(|v| v.name.as_str())
+        .collect();
     if failed.is_empty() {
         "meets every requirement".into()
     } else {
@@ -80,7 +87,8 @@ fn status(p: &Point) -> String {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let design = Design::load(&a.design)?;
     let origin = a.requirements.display().to_string();
-    let text = std::fs::read_to_string(&a.requirements).map_err(|e| Error::io(&a.requirements, e))?;
+    let text =
+        std::fs::read_to_string(&a.requirements).map_err(|e| Error::io(&a.requirements, e))?;
     let requirements = Requirements::from_toml_str(&text, &origin)?;
     let objective = Objective::parse(&a.objective)?;
     let free = a
@@ -89,7 +97,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .map(|s| Free::parse(s, &design))
         .collect::<Result<Vec<_>, _>>()?;
     if a.starts == 0 || a.evals < free.len() + 2 {
-        return Err(Error::input("--starts/--evals", "expected >= 1 start and > n+1 evaluations").into());
+        return Err(Error::input(
+            "--starts/--evals",
+            "expected >= 1 start and > n+1 evaluations",
+        )
+        .into());
     }
     let mut settings = if a.no_doppler {
         MetricSettings::without_pulling()
@@ -111,7 +123,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let pb = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new((a.starts * a.evals) as u64);
-        if let Ok(st) = ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations [{elapsed_precise}]") {
+        if let Ok(st) =
+            ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations [{elapsed_precise}]")
+        {
             b.set_style(st);
         }
         b
@@ -121,7 +135,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let t = tune(&problem, &|| pb.inc(1))?;
     pb.finish_and_clear();
 
-    let name = a.name.clone().unwrap_or_else(|| format!("{}-tuned", design.name));
+    let name = a
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("{}-tuned", design.name));
     let keys: Vec<String> = problem.free.iter().map(|f| f.key.clone()).collect();
     let description = format!(
         "{} tuned by `armlock tune` (freed: {}; objective {}; requirements {})",
@@ -131,7 +148,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         origin
     );
     let rounded: Vec<f64> = t.best.values.iter().map(|&v| round_sig(v)).collect();
-    let out_text = tuned_text(&design.source_text, &problem.free, &rounded, &name, &description)?;
+    let out_text = tuned_text(
+        &design.source_text,
+        &problem.free,
+        &rounded,
+        &name,
+        &description,
+    )?;
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
     let toml_path = a.out.join(format!("{name}.toml"));
     std::fs::write(&toml_path, &out_text).map_err(|e| Error::io(&toml_path, e))?;
@@ -161,7 +184,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         status(&after)
     );
     for (f, v) in problem.free.iter().zip(&rounded) {
-        md.push_str(&format!("| {} | {}:{} | {} | {} |\n", f.key, f.lo, f.hi, f.start, v));
+        md.push_str(&format!(
+            "| {} | {}:{} | {} | {} |\n",
+            f.key, f.lo, f.hi, f.start, v
+        ));
     }
     md.push('\n');
     md.push_str(&verdict_rows(&t.before.verdicts, &after.verdicts));
@@ -178,7 +204,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for (f, v) in problem.free.iter().zip(&rounded) {
         println!("  {} = {} (was {})", f.key, v, f.start);
     }
-    println!("objective {}: {:.6} -> {:.6}", a.objective, t.before.objective, after.objective);
-    println!("wrote {} and the report in {}", toml_path.display(), a.out.display());
+    println!(
+        "objective {}: {:.6} -> {:.6}",
+        a.objective, t.before.objective, after.objective
+    );
+    println!(
+        "wrote {} and the report in {}",
+        toml_path.display(),
+        a.out.display()
+    );
     Ok(())
 }

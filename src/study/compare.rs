@@ -142,7 +142,11 @@ impl Comparison {
             let a: Vec<f64> = pts.iter().map(|p| p.l.arg().to_degrees()).collect();
             mag = mag
                 .series(Series::line(format!("{n}: L"), &f, &l).color(c))
-                .series(Series::line(format!("{n}: 1/(1+L)"), &f, &cl).color(c).dashed());
+                .series(
+                    Series::line(format!("{n}: 1/(1+L)"), &f, &cl)
+                        .color(c)
+                        .dashed(),
+                );
             ph = ph.series(Series::points(format!("{n}: arg L"), &f, &a).color(c));
         }
         Figure::new(format!("Bode: {}", self.names.join(" vs ")))
@@ -170,10 +174,16 @@ impl Comparison {
                 .unzip();
             p = p.series(Series::points(n.clone(), &re, &im).color(PALETTE[i % PALETTE.len()]));
         }
-        let t: Vec<f64> = (0..=200).map(|k| k as f64 * std::f64::consts::TAU / 200.0).collect();
+        let t: Vec<f64> = (0..=200)
+            .map(|k| k as f64 * std::f64::consts::TAU / 200.0)
+            .collect();
         let cx: Vec<f64> = t.iter().map(|a| -1.0 + a.cos()).collect();
         let cy: Vec<f64> = t.iter().map(|a| a.sin()).collect();
-        p = p.series(Series::line("|1+L| = 1", &cx, &cy).color(Color::GREY).dashed());
+        p = p.series(
+            Series::line("|1+L| = 1", &cx, &cy)
+                .color(Color::GREY)
+                .dashed(),
+        );
         Figure::new(format!("Nyquist: {}", self.names.join(" vs ")))
             .size(900, 900)
             .panel(p)
@@ -187,7 +197,9 @@ impl Comparison {
         for (i, (n, s)) in self.names.iter().zip(&self.systems).enumerate() {
             let b = noise_budget(&s.delayed_loop(), &s.budget_inputs(), &f);
             if i == 0 {
-                p = p.series(Series::line("free-running laser", &f, &b.free_running).color(Color::GREY));
+                p = p.series(
+                    Series::line("free-running laser", &f, &b.free_running).color(Color::GREY),
+                );
             }
             p = p.series(
                 Series::line(format!("{n}: total"), &f, &b.total).color(PALETTE[i % PALETTE.len()]),
@@ -203,9 +215,19 @@ impl Comparison {
         std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
         let mut files = Vec::new();
         for (name, text) in [
-            ("compare.md", format!("# Comparing designs\n\nDifferences in parentheses are to `{}`.\n\n{}", self.names[0], self.to_markdown())),
+            (
+                "compare.md",
+                format!(
+                    "# Comparing designs\n\nDifferences in parentheses are to `{}`.\n\n{}",
+                    self.names[0],
+                    self.to_markdown()
+                ),
+            ),
             ("compare.csv", self.to_csv()),
-            ("compare.json", serde_json::to_string_pretty(&self.to_json()).unwrap_or_default()),
+            (
+                "compare.json",
+                serde_json::to_string_pretty(&self.to_json()).unwrap_or_default(),
+            ),
         ] {
             let p = out.join(name);
             std::fs::write(&p, text).map_err(|e| crate::Error::io(&p, e))?;

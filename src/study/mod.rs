@@ -11,13 +11,13 @@
 //! assert!(m.lower_ugf_hz.unwrap() < 0.1 && m.upper_ugf_hz.unwrap() > 1e3);
 //! ```
 
+pub mod compare;
 pub mod figures;
 pub mod grid;
 pub mod metrics;
 pub mod sweep;
 pub mod time;
 pub mod tune;
-pub mod compare;
 
 pub use grid::{Axis, Grid, MAX_POINTS};
 pub use metrics::{design_metrics, metrics, MetricSettings, Metrics, PullingSpectrum, Status};

@@ -186,7 +186,9 @@ impl Objective {
             ["enhancement"] => Ok(Objective::Enhancement),
             ["pulling"] => Ok(Objective::Pulling),
             ["upper-ugf", f] => Ok(Objective::UpperUgf(num(f)?)),
-            _ => Err(bad(&format!("unknown objective; expected one of {OBJECTIVES}"))),
+            _ => Err(bad(&format!(
+                "unknown objective; expected one of {OBJECTIVES}"
+            ))),
         }
     }
 
@@ -333,7 +335,11 @@ impl Problem {
         simplex.push((u0.clone(), p0));
         for i in 0..n {
             let mut u = u0.clone();
-            u[i] = if u[i] + 0.1 <= 1.0 { u[i] + 0.1 } else { u[i] - 0.1 };
+            u[i] = if u[i] + 0.1 <= 1.0 {
+                u[i] + 0.1
+            } else {
+                u[i] - 0.1
+            };
             let p = eval(&u);
             simplex.push((u, p));
         }
@@ -395,7 +401,11 @@ impl Problem {
                     // Shrink towards the best.
                     let best = simplex[0].0.clone();
                     for s in simplex.iter_mut().skip(1) {
-                        let u: Vec<f64> = s.0.iter().zip(&best).map(|(a, b)| b + 0.5 * (a - b)).collect();
+                        let u: Vec<f64> =
+                            s.0.iter()
+                                .zip(&best)
+                                .map(|(a, b)| b + 0.5 * (a - b))
+                                .collect();
                         s.1 = eval(&u);
                         s.0 = u;
                         evals += 1;
@@ -411,7 +421,10 @@ impl Problem {
 /// Runs the tuner; `progress` is called once per evaluation (from any thread).
 pub fn tune(p: &Problem, progress: &(dyn Fn() + Sync)) -> Result<Tuned> {
     if p.free.is_empty() {
-        return Err(Error::input("--free", "no key to tune (give --free KEY[=lo:hi])"));
+        return Err(Error::input(
+            "--free",
+            "no key to tune (give --free KEY[=lo:hi])",
+        ));
     }
     let before = p.evaluate(&p.free.iter().map(|f| f.start).collect::<Vec<_>>());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(p.seed);
@@ -451,7 +464,13 @@ pub fn tune(p: &Problem, progress: &(dyn Fn() + Sync)) -> Result<Tuned> {
 
 /// The design text `text` with every free key set to its value in `values`, all else
 /// (comments, layout) kept, then renamed to `name`.
-pub fn tuned_text(text: &str, free: &[Free], values: &[f64], name: &str, description: &str) -> Result<String> {
+pub fn tuned_text(
+    text: &str,
+    free: &[Free],
+    values: &[f64],
+    name: &str,
+    description: &str,
+) -> Result<String> {
     let mut doc: toml_edit::DocumentMut = text
         .parse()
         .map_err(|e| Error::failed(format!("design text is not TOML: {e}")))?;
@@ -462,15 +481,20 @@ pub fn tuned_text(text: &str, free: &[Free], values: &[f64], name: &str, descrip
         *slot = toml_edit::Value::from(round_sig(v));
         *slot.decor_mut() = decor;
     }
-    Ok(crate::design::overrides::renamed_text(&doc.to_string(), name, description))
+    Ok(crate::design::overrides::renamed_text(
+        &doc.to_string(),
+        name,
+        description,
+    ))
 }
 
-/// `v` to 6 significant digits (a file a person reads; the report gives the exact values).
+/// `v` to 8 significant digits: short enough to read, close enough (1e-8) that a point on a
+/// constraint boundary stays on its side.
 pub fn round_sig(v: f64) -> f64 {
     if v == 0.0 || !v.is_finite() {
         return v;
     }
-    format!("{v:.5e}").parse().unwrap_or(v)
+    format!("{v:.7e}").parse().unwrap_or(v)
 }
 
 fn find_value<'a>(item: &'a mut toml_edit::Item, key: &str) -> Option<&'a mut toml_edit::Value> {

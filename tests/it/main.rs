@@ -43,3 +43,4 @@ mod spectral_lpsd;
 mod spectral_stitch;
 mod spectral_welch;
 mod split_checks;
+mod tune;
