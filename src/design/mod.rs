@@ -50,7 +50,10 @@ use std::f64::consts::PI;
 pub const PRESETS: &[(&str, &str)] = &[
     ("grace-fo", include_str!("../../designs/grace-fo.toml")),
     ("table2", include_str!("../../designs/table2.toml")),
-    ("grace-fo-tuned", include_str!("../../designs/grace-fo-tuned.toml")),
+    (
+        "grace-fo-tuned",
+        include_str!("../../designs/grace-fo-tuned.toml"),
+    ),
 ];
 
 /// The default design's name (`grace-fo`).

@@ -192,6 +192,6 @@ fn shipped_preset_meets_its_requirement_file() {
         .filter(|v| !v.pass && v.name != "locked-noise-100")
         .collect();
     assert!(failed.is_empty(), "{failed:#?}");
-    // Every requirement of the file was judged (none skipped for a missing measurement).
-    assert!(v.len() >= 10, "{v:#?}");
+    // The file's 9 requirements: each judged once (none skipped for a missing measurement).
+    assert_eq!(v.len(), 9, "{v:#?}");
 }
