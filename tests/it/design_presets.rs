@@ -48,7 +48,7 @@ fn presets_match_independent_table2_evaluation() {
 
 #[test]
 fn preset_table_and_names_agree() {
-    assert_eq!(preset_names(), vec!["grace-fo", "table2"]);
+    assert_eq!(preset_names(), vec!["grace-fo", "table2", "grace-fo-tuned"]);
     for (n, text) in PRESETS {
         let d = Design::from_toml_str(text, "x.toml").unwrap();
         assert_eq!(&d.name, n);
