@@ -49,7 +49,7 @@ impl Free {
         if key.is_empty() {
             return Err(bad("expected KEY or KEY=lo:hi".into()));
         }
-        let start = value_of(&design.source_text, key).map_err(|m| bad(m))?;
+        let start = value_of(&design.source_text, key).map_err(&bad)?;
         let (lo, hi) = match range {
             Some(r) => {
                 let (a, b) = r
@@ -83,7 +83,7 @@ impl Free {
         })
     }
 
-    fn to_u(&self, x: f64) -> f64 {
+    fn u_of(&self, x: f64) -> f64 {
         if self.hi == self.lo {
             return 0.0;
         }
@@ -95,7 +95,7 @@ impl Free {
         u.clamp(0.0, 1.0)
     }
 
-    fn from_u(&self, u: f64) -> f64 {
+    fn value_at_u(&self, u: f64) -> f64 {
         let u = u.clamp(0.0, 1.0);
         if self.log {
             (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
@@ -324,7 +324,12 @@ impl Problem {
         let n = u0.len();
         let eval = |u: &[f64]| -> Point {
             progress();
-            let x: Vec<f64> = self.free.iter().zip(u).map(|(f, &v)| f.from_u(v)).collect();
+            let x: Vec<f64> = self
+                .free
+                .iter()
+                .zip(u)
+                .map(|(f, &v)| f.value_at_u(v))
+                .collect();
             let mut p = self.evaluate(&x);
             p.values = x;
             p
@@ -435,7 +440,7 @@ pub fn tune(p: &Problem, progress: &(dyn Fn() + Sync)) -> Result<Tuned> {
                 .map(|f| {
                     let r: f64 = rng.random();
                     if i == 0 {
-                        f.to_u(f.start)
+                        f.u_of(f.start)
                     } else {
                         r
                     }
