@@ -85,7 +85,7 @@ where
     let result = (|| {
         // Errors name the file the caller asked for, not its temporary.
         let file = create_new_file(&tmp).map_err(|e| match e {
-            Error::Io { source, .. } => Error::io(path, source),
+            Error::Io { err, .. } => Error::io(path, err),
             other => other,
         })?;
         write(file).map_err(|e| Error::io(path, e))?;

@@ -3,6 +3,7 @@
 
 mod analyze;
 mod asd;
+mod compare;
 mod completions;
 mod design;
 mod doppler;
@@ -10,6 +11,7 @@ mod judge;
 mod reproduce;
 mod simulate;
 mod sweep;
+mod tune;
 
 use clap::{Arg, ArgAction, CommandFactory, FromArgMatches, Parser, Subcommand};
 
@@ -60,6 +62,10 @@ enum Command {
     Asd(asd::Args),
     /// Figures of merit over a grid of design values (and `sweep merge` for shards).
     Sweep(sweep::Args),
+    /// Values of `--free` keys that meet `--requirements` and maximise `--objective`.
+    Tune(tune::Args),
+    /// Designs side by side: figures of merit with differences, overlay figures.
+    Compare(compare::Args),
     /// Print a shell completion script to stdout.
     Completions(completions::Args),
     /// Print the man page (roff) to stdout.
@@ -121,6 +127,8 @@ pub fn main() -> i32 {
         Command::Completions(a) => completions::completions(a),
         Command::Man => completions::man(),
         Command::Sweep(a) => sweep::run(a),
+        Command::Tune(a) => tune::run(a),
+        Command::Compare(a) => compare::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -50,7 +50,13 @@ fn presets_match_independent_table2_evaluation() {
 fn preset_table_and_names_agree() {
     assert_eq!(
         preset_names(),
-        vec!["grace-fo", "table2", "lisa-mdal", "lisa-mdal-2.5gm"]
+        vec![
+            "grace-fo",
+            "table2",
+            "grace-fo-tuned",
+            "lisa-mdal",
+            "lisa-mdal-2.5gm"
+        ]
     );
     // The GRACE-FO presets state every single-arm section (the LISA ones: tests/it/lisa.rs).
     for (n, text) in PRESETS.iter().filter(|(n, _)| !n.starts_with("lisa")) {

@@ -51,3 +51,4 @@ mod spectral_stitch;
 mod spectral_welch;
 mod split_checks;
 mod study;
+mod tune;
