@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 /// Arguments of `armlock compare`.
 #[derive(clap::Args, Debug)]
+#[command(next_help_heading = super::OPTIONS, after_help = super::AFTER_HELP)]
 pub struct Args {
     /// Designs (preset names or files); differences are to the first.
     #[arg(required = true, num_args = 2..)]

@@ -50,12 +50,18 @@ struct RunArgs {
     /// product, at most 100000 points in all).
     #[arg(long, value_name = "KEY=a:b:n[:log]", help_heading = super::INPUTS)]
     vary: Vec<String>,
-    /// Band of the minimum suppression (and the locked ASD), Hz: `lo:hi`.
-    #[arg(long, default_value = "1:10", help_heading = super::OPTIONS)]
-    band: String,
     /// Skip the Doppler pulling (shipped day, Parseval).
     #[arg(long, help_heading = super::INPUTS)]
     no_doppler: bool,
+    /// Output folder.
+    #[arg(long, default_value = "armlock-sweep", help_heading = super::OUTPUTS)]
+    out: PathBuf,
+    /// Skip the figures (shards never draw them).
+    #[arg(long, help_heading = super::OUTPUTS)]
+    no_figures: bool,
+    /// Band of the minimum suppression (and the locked ASD), Hz: `lo:hi`.
+    #[arg(long, default_value = "1:10", help_heading = super::OPTIONS)]
+    band: String,
     /// Also run every point in the time domain with this model.
     #[arg(long, value_name = "econ|hifi", value_parser = ["econ", "hifi"], help_heading = super::OPTIONS)]
     time_domain: Option<String>,
@@ -68,12 +74,6 @@ struct RunArgs {
     /// Compute only shard I of N (every N-th point from I, 0-based) into OUT.
     #[arg(long, value_name = "I/N", help_heading = super::OPTIONS)]
     shard: Option<String>,
-    /// Output folder.
-    #[arg(long, default_value = "armlock-sweep", help_heading = super::OUTPUTS)]
-    out: PathBuf,
-    /// Skip the figures (shards never draw them).
-    #[arg(long, help_heading = super::OUTPUTS)]
-    no_figures: bool,
 }
 
 fn band(s: &str) -> Result<(f64, f64), Error> {

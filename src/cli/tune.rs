@@ -16,6 +16,7 @@ use std::path::PathBuf;
 
 /// Arguments of `armlock tune`.
 #[derive(clap::Args, Debug)]
+#[command(next_help_heading = super::OPTIONS, after_help = super::AFTER_HELP)]
 pub struct Args {
     /// Design: a preset name or a design file.
     #[arg(long, default_value = "grace-fo")]

@@ -131,11 +131,17 @@ fn quick_reproduction_is_complete_and_consistent() {
         );
         let m = armlock::sim::output::Manifest::read(&rd.join("manifest.json")).unwrap();
         // One output per decimation factor of inputs (give or take the last one).
-        // A diverged run also flushes the decimator (its samples after the divergence).
-        let expect = m.samples_simulated as f64 * m.save_rate_hz / m.info.sample_rate_hz
-            + m.samples_after_divergence.unwrap_or(0) as f64;
+        // A diverged run also flushes the decimator: up to its delay's worth of samples
+        // after the divergence.
+        let flushed = if m.samples_after_divergence.is_some() || m.status.contains("diverged") {
+            (m.decimator_delay_s * m.save_rate_hz).ceil()
+        } else {
+            0.0
+        };
+        let expect = m.samples_simulated as f64 * m.save_rate_hz / m.info.sample_rate_hz;
         assert!(
-            (m.samples_saved as f64 - expect).abs() <= 1.0,
+            m.samples_saved as f64 >= expect - 1.0
+                && m.samples_saved as f64 <= expect + flushed + 1.0,
             "{r}: {} saved",
             m.samples_saved
         );
