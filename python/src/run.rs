@@ -207,6 +207,7 @@ fn run_memory(plan: &SimulatePlan, seed: u64, ctl: Control) -> armlock::Result<R
         .collect();
     let manifest = Manifest {
         armlock_version: armlock_version(),
+        samples_after_divergence: None,
         info: RunInfo {
             seed,
             ..plan.info.clone()
@@ -438,6 +439,7 @@ pub fn simulate<'py>(
     }
     let ensemble = seeds.is_some();
     let req = SimulateRequest {
+        force: false,
         design: DesignSource::Given(Box::new(design_arg(design)?)),
         overrides: Vec::new(),
         model: model_arg(model)?,
