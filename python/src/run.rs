@@ -198,12 +198,17 @@ fn run_memory(plan: &SimulatePlan, seed: u64, ctl: Control) -> armlock::Result<R
     result?;
     let simulated = sink.n_in as f64 / fs;
     let per_wall = |x: f64| if wall > 0.0 { x / wall } else { 0.0 };
-    let names = std::iter::once("t").chain(CHANNELS);
-    let units = std::iter::once("s").chain(UNITS);
+    // Only the channels the model has, as the CLI's run.npz (`plan.absent` lists the rest).
+    let has = |i: &usize| !plan.absent.contains(i);
+    let names = std::iter::once("t").chain((0..CHANNELS.len()).filter(has).map(|i| CHANNELS[i]));
+    let units = std::iter::once("s").chain((0..UNITS.len()).filter(has).map(|i| UNITS[i]));
     let cols: Vec<(String, Vec<f64>)> = CHANNELS
         .iter()
         .map(|c| c.to_string())
         .zip(sink.columns.columns)
+        .enumerate()
+        .filter(|(i, _)| has(i))
+        .map(|(_, c)| c)
         .collect();
     let manifest = Manifest {
         armlock_version: armlock_version(),
