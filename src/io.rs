@@ -142,59 +142,49 @@ impl<W: Write + std::io::Seek> std::io::Seek for Latch<'_, W> {
     }
 }
 
-/// Escapes `&`, `<`, `>`, `"` and `'` for HTML or XML (SVG) text and attributes, and
-/// writes control characters (NUL, ESC, ...), which XML 1.0 does not allow, as `\u{..}`.
-pub fn escape_html(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
+/// Whether `c` is shown as a `\u{..}` escape (control characters other than newline and tab).
+fn hidden(c: char) -> bool {
+    c.is_control() && c != '\n' && c != '\t'
+}
+
+/// `s` with `&`, `<`, `>` as entities (and `"`, `'` too when `quotes`), and hidden
+/// characters as `\u{..}`: the one escaper behind the three public ones.
+fn escape(s: &str, entities: bool, quotes: bool) -> String {
+    let mut out = String::with_capacity(s.len() + 8);
     for c in s.chars() {
         match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c if c.is_control() && c != '\n' && c != '\t' => {
-                out.push_str(&format!("\\u{{{:x}}}", c as u32))
-            }
+            '&' if entities => out.push_str("&amp;"),
+            '<' if entities => out.push_str("&lt;"),
+            '>' if entities => out.push_str("&gt;"),
+            '"' if quotes => out.push_str("&quot;"),
+            '\'' if quotes => out.push_str("&#39;"),
+            c if hidden(c) => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
             c => out.push(c),
         }
     }
     out
+}
+
+/// Escapes `&`, `<`, `>`, `"` and `'` for HTML or XML (SVG) text and attributes, and
+/// writes control characters (NUL, ESC, ...), which XML 1.0 does not allow, as `\u{..}`.
+pub fn escape_html(s: &str) -> String {
+    escape(s, true, true)
 }
 
 /// Escapes text for Markdown: `&`, `<` and `>` as entities (Markdown passes raw HTML
 /// through, so a name like `<script>` would be HTML in the rendered page) and control
 /// characters as `\u{..}`; Markdown's own formatting characters are left alone.
 pub fn escape_markdown(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            c if c.is_control() && c != '\n' && c != '\t' => {
-                out.push_str(&format!("\\u{{{:x}}}", c as u32))
-            }
-            c => out.push(c),
-        }
-    }
-    out
+    escape(s, true, false)
 }
 
 /// `s` with every control character except newline and tab replaced by a visible `\u{..}`
 /// escape: for text from input files echoed to a terminal (a NUL or an ESC would be sent
 /// raw otherwise).
 pub fn sanitize(s: &str) -> std::borrow::Cow<'_, str> {
-    if !s.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
-        return std::borrow::Cow::Borrowed(s);
+    if s.chars().any(hidden) {
+        std::borrow::Cow::Owned(escape(s, false, false))
+    } else {
+        std::borrow::Cow::Borrowed(s)
     }
-    let mut out = String::with_capacity(s.len() + 8);
-    for c in s.chars() {
-        if c.is_control() && c != '\n' && c != '\t' {
-            out.push_str(&format!("\\u{{{:x}}}", c as u32));
-        } else {
-            out.push(c);
-        }
-    }
-    std::borrow::Cow::Owned(out)
 }
