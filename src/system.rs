@@ -24,6 +24,7 @@
 
 use crate::design::{Design, EconArm, Noise, SimSettings};
 use crate::lti::Lti;
+use crate::noise::{laser::Laser, shot::Shot};
 use crate::response::budget::BudgetInputs;
 use crate::response::{frequency_grid, nyquist, GridSettings, Loop};
 use crate::sensor::{AnySensor, Arms, Dual, Mdal, Single, TwoArmLoop};
@@ -72,7 +73,7 @@ pub struct System {
     /// A pure delay in series with the master loop (s), 0 for none: the sum of the design's
     /// `[delays]` (actuator, phasemeter, transponder).
     pub loop_delay_s: f64,
-    /// The noise sources (levels and switches).
+    /// The noise sources (levels and switches), one per registered source.
     pub noise: Noise,
     /// Sample rates, lock time, guard.
     pub sim: SimSettings,
@@ -227,15 +228,14 @@ impl System {
         }
     }
 
-    /// The noise budget's inputs (enabled sources only, no Doppler ASD).
+    /// The noise budget's inputs: every registered source at its level (the enabled ones),
+    /// no Doppler ASD.
     pub fn budget_inputs(&self) -> BudgetInputs {
-        BudgetInputs {
-            laser: self.noise.laser.active(),
-            shot: self.noise.shot.active(),
-            repeater_ugf_hz: self.design.repeater.ugf_hz,
-            actuator_pole_hz: self.design.actuator.pole_hz,
-            doppler: None,
-        }
+        BudgetInputs::new(
+            &self.noise,
+            self.design.repeater.ugf_hz,
+            self.design.actuator.pole_hz,
+        )
     }
 
     /// The warning to print before running `model` if the Nyquist criterion calls its loop
@@ -275,7 +275,7 @@ impl System {
                 .clone()
                 .ok_or_else(|| no_econ(&self.design))?,
         };
-        let (laser, shot) = (&self.noise.laser, &self.noise.shot);
+        let (laser, shot) = (self.noise.of::<Laser>(), self.noise.of::<Shot>());
         let arm = self.arm();
         Ok(SimConfig {
             model,

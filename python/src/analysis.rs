@@ -66,9 +66,9 @@ fn responses_dict<'py>(py: Python<'py>, f: Vec<f64>, r: Responses) -> PyResult<B
 fn budget_dict<'py>(py: Python<'py>, b: &NoiseBudget) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("f", b.f.clone().into_pyarray(py))?;
-    for (name, col) in NoiseBudget::NAMES.iter().zip(b.columns()) {
+    for (name, col) in b.columns() {
         if !col.is_empty() {
-            d.set_item(*name, col.clone().into_pyarray(py))?;
+            d.set_item(name, col.to_vec().into_pyarray(py))?;
         }
     }
     Ok(d)

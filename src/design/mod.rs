@@ -32,6 +32,7 @@
 
 mod expr;
 pub mod lisa;
+mod noise;
 pub mod overrides;
 mod schema;
 
@@ -39,6 +40,7 @@ pub use expr::{
     is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_EXPANDED_ORDER, MAX_EXPANDED_STAGES, MAX_POWER,
 };
 pub use lisa::{ArmSpec, Delays, SensorSpec};
+pub use noise::{Noise, NoiseLevel};
 pub use overrides::{parse_assignment, Override};
 pub use schema::{MAX_Q, MAX_ROOT_HZ, MIN_Q};
 
@@ -307,56 +309,6 @@ impl Default for Actuator {
     }
 }
 
-/// A noise source of a design: a power law ([`PowerLaw`]) and whether the models include it.
-/// In a design file it is one flat table `{ asd_at_1hz, exponent, enabled = true }`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(from = "schema::RawNoiseSource")]
-pub struct NoiseSource {
-    /// The ASD (`asd_at_1hz > 0`, in Hz/sqrt(Hz) for frequency noise; exponent in -2..=2).
-    pub law: PowerLaw,
-    /// Whether the models include it.
-    pub enabled: bool,
-}
-
-impl NoiseSource {
-    /// The power law if the source is enabled.
-    pub fn active(&self) -> Option<PowerLaw> {
-        self.enabled.then_some(self.law)
-    }
-
-    /// The ASD at `f` Hz (whether or not the source is enabled).
-    pub fn asd(&self, f: f64) -> f64 {
-        self.law.asd(f)
-    }
-}
-
-/// The noise sources.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Noise {
-    /// Free-running frequency noise of each laser (default 40 kHz/sqrt(Hz) at 1 Hz, f^-1).
-    pub laser: NoiseSource,
-    /// Phasemeter shot noise (default 43 uHz/sqrt(Hz) at 1 Hz, f^1).
-    pub shot: NoiseSource,
-}
-
-impl Default for Noise {
-    /// docs/model.md's levels, both enabled: the only place these numbers are written.
-    fn default() -> Self {
-        let on = |asd_at_1hz, exponent| NoiseSource {
-            law: PowerLaw {
-                asd_at_1hz,
-                exponent,
-            },
-            enabled: true,
-        };
-        Noise {
-            laser: on(40e3, -1),
-            shot: on(43e-6, 1),
-        }
-    }
-}
-
 /// Time-domain simulation settings.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -537,7 +489,7 @@ impl Design {
         }
         let _ = writeln!(o, "repeater: ugf {} Hz", self.repeater.ugf_hz);
         let _ = writeln!(o, "actuator: pole {} Hz", self.actuator.pole_hz);
-        for (n, src) in [("laser", &self.noise.laser), ("shot", &self.noise.shot)] {
+        for (n, src) in self.noise.iter() {
             let _ = writeln!(
                 o,
                 "noise.{n}: {} /sqrt(Hz) at 1 Hz, ~ f^{}{}",

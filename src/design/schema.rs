@@ -6,8 +6,7 @@
 use super::expr::{is_valid_name, Expr};
 use super::lisa::{Delays, RawArm, RawSensor};
 use super::{
-    Actuator, Convention, Design, Link, Noise, NoiseSource, Repeater, Root, SimSettings, Stage,
-    ZpkStage,
+    Actuator, Convention, Design, Link, NoiseLevel, Repeater, Root, SimSettings, Stage, ZpkStage,
 };
 use crate::{Error, Result};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -34,7 +33,7 @@ struct RawDesign {
     #[serde(default)]
     actuator: Actuator,
     #[serde(default)]
-    noise: Noise,
+    noise: super::Noise,
     #[serde(default)]
     sim: SimSettings,
 }
@@ -94,32 +93,6 @@ struct RawBranch {
     zeros_hz: Vec<Root>,
     #[serde(default)]
     poles_hz: Vec<Root>,
-}
-
-/// A noise source as written (one flat table); validated by `Validator::noise`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawNoiseSource {
-    asd_at_1hz: f64,
-    exponent: i32,
-    #[serde(default = "yes")]
-    enabled: bool,
-}
-
-fn yes() -> bool {
-    true
-}
-
-impl From<RawNoiseSource> for NoiseSource {
-    fn from(r: RawNoiseSource) -> Self {
-        NoiseSource {
-            law: crate::noise::PowerLaw {
-                asd_at_1hz: r.asd_at_1hz,
-                exponent: r.exponent,
-            },
-            enabled: r.enabled,
-        }
-    }
 }
 
 fn one() -> f64 {
@@ -224,8 +197,9 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
     }
     v.positive("repeater.ugf_hz", raw.repeater.ugf_hz)?;
     v.positive("actuator.pole_hz", raw.actuator.pole_hz)?;
-    v.noise("noise.laser", &raw.noise.laser)?;
-    v.noise("noise.shot", &raw.noise.shot)?;
+    for (key, level) in raw.noise.iter() {
+        v.noise(&format!("noise.{key}"), level)?;
+    }
     let sim = raw.sim;
     v.positive("sim.hifi_rate_hz", sim.hifi_rate_hz)?;
     v.positive("sim.econ_rate_hz", sim.econ_rate_hz)?;
@@ -544,7 +518,7 @@ impl Validator<'_> {
         Ok(z)
     }
 
-    fn noise(&self, path: &str, n: &NoiseSource) -> Result<()> {
+    fn noise(&self, path: &str, n: &NoiseLevel) -> Result<()> {
         let n = &n.law;
         self.positive(&format!("{path}.asd_at_1hz"), n.asd_at_1hz)?;
         if !(-2..=2).contains(&n.exponent) {

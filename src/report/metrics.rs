@@ -230,7 +230,7 @@ pub fn band_ratio(sp: &Spectra, fr: &FreqResults, f0: f64) -> BandRatio {
         .sum::<f64>()
         / n;
     let pred = (0..fsel.len())
-        .map(|j| (b.free_running[j] / b.total[j]).ln())
+        .map(|j| (b.curve("free_running")[j] / b.total[j]).ln())
         .sum::<f64>()
         / n;
     let k = idx.iter().map(|&i| sp.eff_averages[i]).sum::<f64>() / n;

@@ -21,9 +21,9 @@ pub fn asd_figure(
     let has_dop = dop_asd.is_some();
     let b = fr.budget(&fb, dop_asd);
     let shot: Vec<f64> = b
-        .master_shot
+        .curve("master_shot")
         .iter()
-        .zip(&b.repeater_shot)
+        .zip(b.curve("repeater_shot"))
         .map(|(a, c)| a.hypot(*c))
         .collect();
     // Where the two hifi runs leave a gap (a short fast run: its first usable bin is far
@@ -53,12 +53,16 @@ pub fn asd_figure(
                 .width(6),
         )
         .series(
-            Series::line("gain limit |1/(1+L)| ASD_free", &fb, &b.master_laser)
-                .color(Color::BLACK)
-                .dashed(),
+            Series::line(
+                "gain limit |1/(1+L)| ASD_free",
+                &fb,
+                b.curve("master_laser"),
+            )
+            .color(Color::BLACK)
+            .dashed(),
         )
         .series(
-            Series::line("repeater residual", &fb, &b.repeater_residual)
+            Series::line("repeater residual", &fb, b.curve("repeater_residual"))
                 .color(Color::VERMILLION)
                 .dashed(),
         )

@@ -18,21 +18,36 @@
 //! | Doppler pulling | `|G/(1+L)| ASD_Dop` |
 //!
 //! The sources are independent, so the total is their root-sum-square.
+//!
+//! The sources and their paths are not listed here: each is a registered
+//! [`crate::noise::NoiseSource`] (`src/noise/`), whose terms give the path as a function of
+//! the loop's magnitudes ([`crate::noise::Paths`]); [`noise_budget`] sums whatever
+//! [`BudgetInputs::sources`] holds. Only the Doppler, an input rather than a `[noise]`
+//! source, is a term of its own.
 
 use super::Loop;
+use crate::noise::{Paths, SourceEntry, SOURCES};
 use num_complex::Complex64;
-use serde::Serialize;
+use serde::ser::{Serialize, SerializeMap, Serializer};
 use std::f64::consts::PI;
 
 pub use crate::noise::PowerLaw;
 
+/// One source of the budget: its registry entry and its level (`None`: disabled, its terms
+/// are zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BudgetSource {
+    /// What the source is and how it reaches the master laser.
+    pub entry: SourceEntry,
+    /// Its level, if enabled.
+    pub level: Option<PowerLaw>,
+}
+
 /// What the budget needs besides the loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BudgetInputs {
-    /// Free-running laser noise (each laser, Hz/sqrt(Hz)); docs/model.md: 40 kHz/sqrt(Hz) / f.
-    pub laser: Option<PowerLaw>,
-    /// Shot noise of each phasemeter (Hz/sqrt(Hz)); docs/model.md: 43 uHz/sqrt(Hz) * f.
-    pub shot: Option<PowerLaw>,
+    /// The sources, in budget order (every registered one, from the design's `[noise]`).
+    pub sources: Vec<BudgetSource>,
     /// Repeater loop unity-gain frequency (Hz) of `G_r = 2 pi f_ugf / s`.
     pub repeater_ugf_hz: f64,
     /// Actuator pole (Hz) of `A = 1/(1 + s/(2 pi f_a))`.
@@ -41,35 +56,69 @@ pub struct BudgetInputs {
     pub doppler: Option<(Vec<f64>, Vec<f64>)>,
 }
 
-impl Default for BudgetInputs {
-    /// The design sections' defaults (docs/model.md's numbers).
-    fn default() -> Self {
-        let noise = crate::design::Noise::default();
+impl BudgetInputs {
+    /// The inputs of a design's noise sections: every registered source at its level (the
+    /// enabled ones), the repeater's unity-gain frequency and the actuator's pole; no Doppler.
+    pub fn new(noise: &crate::design::Noise, repeater_ugf_hz: f64, actuator_pole_hz: f64) -> Self {
         BudgetInputs {
-            laser: noise.laser.active(),
-            shot: noise.shot.active(),
-            repeater_ugf_hz: crate::design::Repeater::default().ugf_hz,
-            actuator_pole_hz: crate::design::Actuator::default().pole_hz,
+            sources: SOURCES
+                .iter()
+                .map(|e| BudgetSource {
+                    entry: *e,
+                    level: noise.get(e.key).and_then(|n| n.active()),
+                })
+                .collect(),
+            repeater_ugf_hz,
+            actuator_pole_hz,
             doppler: None,
         }
     }
+
+    /// The level of source `key`, if it is present and enabled.
+    pub fn level(&self, key: &str) -> Option<PowerLaw> {
+        self.sources
+            .iter()
+            .find(|s| s.entry.key == key)
+            .and_then(|s| s.level)
+    }
+}
+
+impl Default for BudgetInputs {
+    /// The design sections' defaults (docs/model.md's numbers).
+    fn default() -> Self {
+        BudgetInputs::new(
+            &crate::design::Noise::default(),
+            crate::design::Repeater::default().ugf_hz,
+            crate::design::Actuator::default().pole_hz,
+        )
+    }
+}
+
+/// One curve of the budget: a source's term ([`crate::noise::Term`]) on the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BudgetCurve {
+    /// The term's registered name (`master_laser`).
+    pub name: &'static str,
+    /// Its legend in the figure.
+    pub label: &'static str,
+    /// A reference curve, not part of the total.
+    pub reference: bool,
+    /// Drawn dashed.
+    pub dashed: bool,
+    /// Its ASD (Hz/sqrt(Hz)) on the grid.
+    pub asd: Vec<f64>,
 }
 
 /// The budget's curves (Hz/sqrt(Hz)) on the frequency grid `f`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialised as one object: `f`, each curve by its name, `doppler`, `total`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct NoiseBudget {
     /// Frequencies (Hz).
     pub f: Vec<f64>,
-    /// The master laser's free-running ASD (reference).
-    pub free_running: Vec<f64>,
-    /// Master laser noise through `1/(1+L)` (the paper's "gain limit").
-    pub master_laser: Vec<f64>,
-    /// Repeater residual laser noise through `G/(1+L)`.
-    pub repeater_residual: Vec<f64>,
-    /// Master phasemeter shot noise through `G/(1+L)`.
-    pub master_shot: Vec<f64>,
-    /// Repeater phasemeter shot noise through its loop and `G/(1+L)`.
-    pub repeater_shot: Vec<f64>,
+    /// Every source's terms, in budget order (for the registered sources: `free_running`,
+    /// `master_laser`, `repeater_residual`, `master_shot`, `repeater_shot`).
+    pub curves: Vec<BudgetCurve>,
     /// Doppler pulling through `G/(1+L)` (empty if no Doppler ASD was given).
     pub doppler: Vec<f64>,
     /// Root-sum-square of all sources.
@@ -77,42 +126,57 @@ pub struct NoiseBudget {
 }
 
 impl NoiseBudget {
-    /// The names of the curves, in the order of [`NoiseBudget::columns`].
-    pub const NAMES: [&'static str; 7] = [
-        "free_running",
-        "master_laser",
-        "repeater_residual",
-        "master_shot",
-        "repeater_shot",
-        "doppler",
-        "total",
-    ];
-
-    /// The curves in the order of [`NoiseBudget::NAMES`].
-    pub fn columns(&self) -> [&Vec<f64>; 7] {
-        [
-            &self.free_running,
-            &self.master_laser,
-            &self.repeater_residual,
-            &self.master_shot,
-            &self.repeater_shot,
-            &self.doppler,
-            &self.total,
-        ]
+    /// The curve called `name` (a term, `doppler` or `total`); empty if there is none.
+    pub fn curve(&self, name: &str) -> &[f64] {
+        match name {
+            "doppler" => &self.doppler,
+            "total" => &self.total,
+            _ => self
+                .curves
+                .iter()
+                .find(|c| c.name == name)
+                .map_or(&[], |c| &c.asd),
+        }
     }
 
-    /// The largest source other than `total`/`free_running` at index `i`, with its name.
+    /// Every curve with its name: the terms, then `doppler` and `total` (the order of
+    /// budget.csv).
+    pub fn columns(&self) -> Vec<(&'static str, &[f64])> {
+        let mut v: Vec<(&'static str, &[f64])> =
+            self.curves.iter().map(|c| (c.name, &c.asd[..])).collect();
+        v.push(("doppler", &self.doppler));
+        v.push(("total", &self.total));
+        v
+    }
+
+    /// The largest source (a non-reference term or the Doppler) at index `i`, with its name.
     pub fn dominant(&self, i: usize) -> (&'static str, f64) {
-        let cols = self.columns();
+        let terms = self.curves.iter().filter(|c| !c.reference);
         let mut best = ("none", 0.0);
-        for (name, col) in Self::NAMES.iter().zip(cols.iter()).take(6).skip(1) {
+        for (name, col) in terms
+            .map(|c| (c.name, &c.asd))
+            .chain([("doppler", &self.doppler)])
+        {
             if let Some(&v) = col.get(i) {
                 if v > best.1 {
-                    best = (*name, v);
+                    best = (name, v);
                 }
             }
         }
         best
+    }
+}
+
+impl Serialize for NoiseBudget {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.curves.len() + 3))?;
+        m.serialize_entry("f", &self.f)?;
+        for c in &self.curves {
+            m.serialize_entry(c.name, &c.asd)?;
+        }
+        m.serialize_entry("doppler", &self.doppler)?;
+        m.serialize_entry("total", &self.total)?;
+        m.end()
     }
 }
 
@@ -131,16 +195,25 @@ fn interp_loglog(x: &[f64], y: &[f64], f: f64) -> f64 {
     }
 }
 
-/// The noise budget of `lp` on the grid `f` (Hz, positive). See the module doc for the paths.
+/// The noise budget of `lp` on the grid `f` (Hz, positive): each source's terms, the Doppler
+/// and their root-sum-square. See the module doc for the paths.
 pub fn noise_budget(lp: &Loop, inputs: &BudgetInputs, f: &[f64]) -> NoiseBudget {
     let n = f.len();
+    let curves = inputs
+        .sources
+        .iter()
+        .flat_map(|s| s.entry.terms)
+        .map(|t| BudgetCurve {
+            name: t.name,
+            label: t.label,
+            reference: t.reference,
+            dashed: t.dashed,
+            asd: Vec::with_capacity(n),
+        })
+        .collect();
     let mut b = NoiseBudget {
         f: f.to_vec(),
-        free_running: Vec::with_capacity(n),
-        master_laser: Vec::with_capacity(n),
-        repeater_residual: Vec::with_capacity(n),
-        master_shot: Vec::with_capacity(n),
-        repeater_shot: Vec::with_capacity(n),
+        curves,
         doppler: Vec::new(),
         total: Vec::with_capacity(n),
     };
@@ -149,26 +222,32 @@ pub fn noise_budget(lp: &Loop, inputs: &BudgetInputs, f: &[f64]) -> NoiseBudget 
         let s = Complex64::new(0.0, 2.0 * PI * fi);
         let gr = 2.0 * PI * inputs.repeater_ugf_hz / s;
         let a = 1.0 / (1.0 + s / (2.0 * PI * inputs.actuator_pole_hz));
-        let rep_cl = (1.0 / (1.0 + gr * a)).norm();
-        let rep_c = (gr * a / (1.0 + gr * a)).norm();
-        let laser = inputs.laser.map_or(0.0, |l| l.asd(fi));
-        let shot = inputs.shot.map_or(0.0, |l| l.asd(fi));
-        let gcl = p.controller_closed.norm();
-        let ml = p.closed.norm() * laser;
-        let rr = gcl * rep_cl * laser;
-        let ms = gcl * shot;
-        let rs = gcl * rep_c * shot;
-        let mut tot = ml * ml + rr * rr + ms * ms + rs * rs;
+        let paths = Paths {
+            f: fi,
+            closed: p.closed.norm(),
+            controller_closed: p.controller_closed.norm(),
+            repeater_closed: (1.0 / (1.0 + gr * a)).norm(),
+            repeater_complementary: (gr * a / (1.0 + gr * a)).norm(),
+        };
+        // Summed in budget order, so the total is the same number however many sources.
+        let mut tot = 0.0;
+        let mut k = 0;
+        for src in &inputs.sources {
+            let asd = src.level.map_or(0.0, |l| (src.entry.asd)(&l, fi));
+            for t in src.entry.terms {
+                let v = (t.transfer)(&paths) * asd;
+                if !t.reference {
+                    tot += v * v;
+                }
+                b.curves[k].asd.push(v);
+                k += 1;
+            }
+        }
         if let Some((df, da)) = &inputs.doppler {
-            let d = gcl * interp_loglog(df, da, fi);
+            let d = paths.controller_closed * interp_loglog(df, da, fi);
             tot += d * d;
             b.doppler.push(d);
         }
-        b.free_running.push(laser);
-        b.master_laser.push(ml);
-        b.repeater_residual.push(rr);
-        b.master_shot.push(ms);
-        b.repeater_shot.push(rs);
         b.total.push(tot.sqrt());
     }
     b

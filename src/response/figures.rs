@@ -167,23 +167,27 @@ pub fn nyquist_figure(lp: &Loop, grid: &[f64], title: &str) -> Figure {
 
 /// The noise budget, log-log in Hz/√Hz.
 pub fn budget_figure(b: &NoiseBudget, title: &str) -> Figure {
-    let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/√Hz]")
-        .series(Series::line("free-running laser", &b.f, &b.free_running).color(Color::GREY))
-        .series(Series::line("master laser |1/(1+L)|", &b.f, &b.master_laser).color(Color::BLUE))
-        .series(
-            Series::line(
-                "repeater residual |G/(1+L)|/(1+G_r A)",
-                &b.f,
-                &b.repeater_residual,
-            )
-            .color(Color::VERMILLION),
-        )
-        .series(Series::line("master shot |G/(1+L)|", &b.f, &b.master_shot).color(Color::GREEN))
-        .series(
-            Series::line("repeater shot", &b.f, &b.repeater_shot)
-                .color(Color::ORANGE)
-                .dashed(),
-        );
+    let mut p = Panel::loglog("Frequency [Hz]", "Frequency noise ASD [Hz/√Hz]");
+    // Every source's terms by their registered labels: references grey, the others in
+    // palette order (purple and black stay for the Doppler and the total).
+    let palette = [
+        Color::BLUE,
+        Color::VERMILLION,
+        Color::GREEN,
+        Color::ORANGE,
+        Color::SKY_BLUE,
+    ];
+    let mut k = 0;
+    for c in &b.curves {
+        let color = if c.reference {
+            Color::GREY
+        } else {
+            k += 1;
+            palette[(k - 1) % palette.len()]
+        };
+        let s = Series::line(c.label, &b.f, &c.asd).color(color);
+        p = p.series(if c.dashed { s.dashed() } else { s });
+    }
     if !b.doppler.is_empty() {
         p = p.series(Series::line("Doppler pulling", &b.f, &b.doppler).color(Color::PURPLE));
     }

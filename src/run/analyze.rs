@@ -189,7 +189,7 @@ pub fn response_csv(lp: &Loop, grid: &[f64]) -> String {
 pub fn budget_csv(b: &NoiseBudget) -> String {
     let mut s = String::from("f_Hz");
     let cols = b.columns();
-    for (n, c) in NoiseBudget::NAMES.iter().zip(cols.iter()) {
+    for (n, c) in &cols {
         if !c.is_empty() {
             let _ = write!(s, ",{n}_Hz_per_rtHz");
         }
@@ -197,7 +197,7 @@ pub fn budget_csv(b: &NoiseBudget) -> String {
     s.push('\n');
     for i in 0..b.f.len() {
         let _ = write!(s, "{:.12e}", b.f[i]);
-        for c in cols.iter() {
+        for (_, c) in &cols {
             if !c.is_empty() {
                 let _ = write!(s, ",{:.6e}", c[i]);
             }

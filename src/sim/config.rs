@@ -140,6 +140,7 @@ impl SimConfig {
     /// tau 1.8 ms, every source on), 10 s, seed 0, no Doppler.
     pub fn new(model: Model, controller: Lti) -> Self {
         use crate::design::{Actuator, Link, Noise, Repeater, SimSettings};
+        use crate::noise::{laser::Laser, shot::Shot};
         let (link, sim, noise) = (Link::default(), SimSettings::default(), Noise::default());
         SimConfig {
             model,
@@ -153,8 +154,8 @@ impl SimConfig {
             lock_time_s: sim.lock_time_s,
             guard_hz: sim.guard_hz,
             sources: Sources::ALL,
-            laser_noise: noise.laser.law,
-            shot_noise: noise.shot.law,
+            laser_noise: noise.of::<Laser>().law,
+            shot_noise: noise.of::<Shot>().law,
             doppler: DopplerInput::ZERO,
             controller,
             repeater_controller: crate::system::repeater_controller(Repeater::default().ugf_hz),

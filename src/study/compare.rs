@@ -198,7 +198,8 @@ impl Comparison {
             let b = noise_budget(&s.delayed_loop(), &s.budget_inputs(), &f);
             if i == 0 {
                 p = p.series(
-                    Series::line("free-running laser", &f, &b.free_running).color(Color::GREY),
+                    Series::line("free-running laser", &f, b.curve("free_running"))
+                        .color(Color::GREY),
                 );
             }
             p = p.series(

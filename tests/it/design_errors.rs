@@ -98,11 +98,17 @@ fn short_user_file_takes_model_defaults() {
         (1.8e-3, 35e3, 100e3)
     );
     assert_eq!(
-        (d.noise.laser.law.asd_at_1hz, d.noise.laser.law.exponent),
+        (
+            d.noise.get("laser").unwrap().law.asd_at_1hz,
+            d.noise.get("laser").unwrap().law.exponent
+        ),
         (40e3, -1)
     );
     assert_eq!(
-        (d.noise.shot.law.asd_at_1hz, d.noise.shot.law.exponent),
+        (
+            d.noise.get("shot").unwrap().law.asd_at_1hz,
+            d.noise.get("shot").unwrap().law.exponent
+        ),
         (43e-6, 1)
     );
     assert_eq!(

@@ -20,6 +20,7 @@ mod hardening;
 mod lisa;
 mod lisa_core;
 mod lisa_sim;
+mod noise_registry;
 mod noise_sources;
 mod output_ensemble;
 mod output_memory;

@@ -194,7 +194,7 @@ fn quick_reproduction_is_complete_and_consistent() {
         &armlock::response::analysis::budget_inputs(&d),
         &[1.0],
     );
-    let p1 = b.free_running[0] / b.total[0];
+    let p1 = b.curve("free_running")[0] / b.total[0];
     assert!(
         (pred / p1 - 1.0).abs() < 0.15,
         "band prediction {pred} vs {p1} at 1 Hz"

@@ -93,7 +93,7 @@ fn system_loops_equal_the_closed_forms_of_the_preset() {
         );
     }
     let b = sys.budget_inputs();
-    let laser = b.laser.unwrap();
+    let laser = b.level("laser").unwrap();
     assert_eq!((laser.asd_at_1hz, laser.exponent), (40e3, -1));
     assert_eq!(laser.asd(10.0), 4e3);
     assert_eq!((b.repeater_ugf_hz, b.actuator_pole_hz), (35e3, 100e3));
@@ -322,5 +322,5 @@ fn analyze_in_memory_matches_the_system() {
     let lp = r.system.delayed_loop();
     let i = b.f.partition_point(|&f| f < 1.0);
     let want = (1.0 / (1.0 + lp.open_loop(b.f[i]))).norm() * 40e3 / b.f[i];
-    assert!((b.master_laser[i] - want).abs() < 1e-12 * want);
+    assert!((b.curve("master_laser")[i] - want).abs() < 1e-12 * want);
 }
