@@ -120,6 +120,27 @@ impl From<RawNoiseLevel> for NoiseLevel {
     }
 }
 
+/// A key under `[noise]`, read against the registry: an unknown one fails while the key is
+/// read, so toml's error points at it.
+struct Key(&'static str);
+
+impl<'de> Deserialize<'de> for Key {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let key = String::deserialize(d)?;
+        match KEYS.iter().find(|k| **k == key) {
+            Some(k) => Ok(Key(k)),
+            None => Err(de::Error::custom(format!(
+                "unknown noise source `{key}`: expected one of the registered sources {} \
+                 (src/noise/)",
+                KEYS.iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))),
+        }
+    }
+}
+
 /// `[noise]`: a table of registered keys; the ones not stated keep their defaults.
 impl<'de> Deserialize<'de> for Noise {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -131,18 +152,10 @@ impl<'de> Deserialize<'de> for Noise {
             }
             fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Noise, A::Error> {
                 let mut noise = Noise::default();
-                while let Some(key) = m.next_key::<String>()? {
-                    let Some(slot) = noise.get_mut(&key) else {
-                        return Err(de::Error::custom(format!(
-                            "unknown noise source `{key}`: expected one of the registered \
-                             sources {} (src/noise/)",
-                            KEYS.iter()
-                                .map(|k| format!("`{k}`"))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )));
-                    };
-                    *slot = m.next_value()?;
+                while let Some(Key(key)) = m.next_key()? {
+                    if let Some(slot) = noise.get_mut(key) {
+                        *slot = m.next_value()?;
+                    }
                 }
                 Ok(noise)
             }

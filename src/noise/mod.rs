@@ -12,6 +12,10 @@
 //!   ([`crate::response::budget`]), each term named in budget.csv, the figure and the
 //!   bindings by its registered name.
 //!
+//! LISA's clock and spacecraft-motion noises ([`clock`], [`motion`]) are sensing noises of the
+//! two-arm budget ([`crate::response::lisa::mdal_budget`]), whose levels are the white paper's
+//! (not a design's `[noise]`): their files hold their physics, but they are not registered.
+//!
 //! Adding a source: a new file with a unit type implementing [`NoiseSource`], a `pub mod`
 //! line and its type in the `registry!` call below. The time-domain models choose where a
 //! source is injected (docs/architecture.md, "Noise sources").
@@ -22,7 +26,9 @@
 //! assert_eq!(Laser::DEFAULT.asd(10.0), 4e3);
 //! ```
 
+pub mod clock;
 pub mod laser;
+pub mod motion;
 pub mod power_law;
 pub mod shot;
 pub mod stream;

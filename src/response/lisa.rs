@@ -78,12 +78,10 @@ pub fn mdal_budget(lp: &TwoArmLoop, n: &MdalNoise, f: f64) -> BudgetPoint {
     let gc = (g * cl).norm();
     let w = 2.0 * PI * f;
     let shot = w * n.shot_cycles * n.phasemeters_per_arm.sqrt();
-    let motion = w * n.motion_cycles * (1.0 + (f / n.motion_corner_hz).powi(4)).sqrt();
-    let y = n.clock_y_at_1hz / f.sqrt();
-    let clock = [
-        n.doppler_hz[0].abs() * 2f64.sqrt() * y,
-        n.doppler_hz[1].abs() * 2f64.sqrt() * y,
-    ];
+    let motion = crate::noise::motion::frequency_noise_hz(n.motion_cycles, n.motion_corner_hz, f);
+    let clock = n
+        .doppler_hz
+        .map(|d| crate::noise::clock::beat_noise_hz(d, n.clock_y_at_1hz, f));
     let (a2, b2) = (a.norm_sqr(), b.norm_sqr());
     let path = |x13: f64, x12: f64| gc * (a2 * x13 * x13 + b2 * x12 * x12).sqrt();
     let p = BudgetPoint {
