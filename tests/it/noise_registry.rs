@@ -132,12 +132,12 @@ fn a_disabled_source_has_zero_terms_and_leaves_the_total() {
         noise_budget(&lp, &on.budget_inputs(), &f),
         noise_budget(&lp, &off.budget_inputs(), &f),
     );
-    for i in 0..f.len() {
+    for (i, &fi) in f.iter().enumerate() {
         assert_eq!(b_off.curve("master_shot")[i], 0.0);
         assert_eq!(b_off.curve("repeater_shot")[i], 0.0);
         let shot2 = b_on.curve("master_shot")[i].powi(2) + b_on.curve("repeater_shot")[i].powi(2);
         let want = (b_on.total[i].powi(2) - shot2).max(0.0).sqrt();
-        assert!(rel(b_off.total[i], want) < 1e-9, "{}", f[i]);
+        assert!(rel(b_off.total[i], want) < 1e-9, "{fi} Hz");
     }
     // The simulators read the same switch.
     let cfg = off.sim_config(armlock::sim::Model::Econ, 1.0, 1).unwrap();
