@@ -59,7 +59,7 @@ pub struct Args {
     pub no_doppler: bool,
     /// Output directory (created if missing): run.npz, manifest.json (with --seeds:
     /// OUT/seed-NNNN/ and OUT/ensemble.json).
-    #[arg(long, value_name = "DIR", default_value = "armlock-sim", help_heading = OUTPUTS)]
+    #[arg(long, value_name = "DIR", default_value = "armlock-simulate", help_heading = OUTPUTS)]
     pub out: PathBuf,
     /// Rate of the saved samples, Hz, or `full` [default: full for hifi <= 10 s, else 10].
     #[arg(long, value_name = "HZ|full", value_parser = save_rate_arg, allow_hyphen_values = true, help_heading = OUTPUTS)]

@@ -109,7 +109,7 @@ impl Default for SimulateRequest {
             guard_hz: None,
             save_rate: SaveRate::Auto,
             csv: false,
-            out: PathBuf::from("armlock-sim"),
+            out: PathBuf::from("armlock-simulate"),
             force: false,
             command_line: Vec::new(),
         }

@@ -105,8 +105,13 @@ fn every_help_has_the_same_sections() {
             if help.contains("--out <DIR>") {
                 assert_eq!(h, ["Inputs", "Outputs", "Options"], "{args:?}");
                 assert!(help.contains("--json"), "{args:?}: writes files, no --json");
-                // One default-output convention: armlock-<name>/, never the current directory.
-                assert!(help.contains("[default: armlock-"), "{args:?}:\n{help}");
+                // One default-output convention: armlock-<command>/, never the current
+                // directory; `reproduce` writes its product, the report.
+                let want = match page[0].as_str() {
+                    "reproduce" => "[default: armlock-report]".to_string(),
+                    c => format!("[default: armlock-{c}]"),
+                };
+                assert!(help.contains(&want), "{args:?}: expected {want}:\n{help}");
             }
             // The long form puts the description on the next line.
             let lines: Vec<&str> = help.lines().collect();
