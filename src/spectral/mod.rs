@@ -17,6 +17,7 @@
 //! assert!(asd.iter().all(|v| v.is_finite()));
 //! ```
 
+pub mod input;
 mod lpsd;
 mod stitch;
 mod welch;

@@ -10,12 +10,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use armlock::plot::{Figure, Panel, Series, Style};
-use armlock::sim::output::{read_npy, Npz};
 use armlock::spectral::{
     lpsd, stitch, Detrend, LpsdConfig, Method, Scaling, Spectrum, StitchConfig, WelchConfig,
     WelchPlanner, Window,
 };
 use armlock::{Error, Result};
+
+mod read;
+
+use read::read_traces;
 
 use super::{AFTER_HELP, INPUTS, JSON_HELP, OPTIONS, OUTPUTS};
 
@@ -56,6 +59,10 @@ pub struct Args {
     /// manifest gives `save_rate_hz`).
     #[arg(long, value_name = "HZ", alias = "rate", allow_hyphen_values = true, display_order = 2, help_heading = INPUTS)]
     pub sample_rate: Option<f64>,
+    /// Seconds to drop from the start of every series (warm-up, lock transient): the
+    /// samples at times below SECONDS.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, allow_hyphen_values = true, display_order = 3, help_heading = INPUTS)]
+    pub skip: f64,
     /// Output directory (created if missing): asd.csv, asd.json, asd.svg, asd.png.
     #[arg(long, value_name = "DIR", default_value = "armlock-asd", help_heading = OUTPUTS)]
     pub out: PathBuf,
@@ -99,6 +106,8 @@ struct Trace {
     name: String,
     x: Vec<f64>,
     fs: f64,
+    /// Samples dropped from the start (`--skip`).
+    skipped: usize,
     /// For the figure: the legend label (the channel name) and what the run's manifest says.
     fig: FigMeta,
 }
@@ -135,9 +144,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .into());
         }
     }
+    if !(args.skip.is_finite() && args.skip >= 0.0) {
+        return Err(Error::input(
+            "--skip",
+            format!("{}: expected a duration in seconds, >= 0", args.skip),
+        )
+        .into());
+    }
     let mut traces = Vec::new();
     for file in &args.files {
         traces.extend(read_traces(file, &args.channels, args.sample_rate)?);
+    }
+    for t in &mut traces {
+        skip(t, args.skip)?;
     }
     // Without --channel every channel is estimated: a constant one (no Doppler in the run)
     // is left out with a note; a channel asked for by name must vary.
@@ -215,6 +234,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         traces.push(Trace {
             name: "stitched".into(),
             x: vec![],
+            skipped: 0,
             fs: spectra.last().map(|s| s.fs).unwrap_or(0.0),
             fig: FigMeta {
                 channel: Some("stitched".into()),
@@ -229,6 +249,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &traces,
         &spectra,
         method,
+        args.skip,
         &seams,
     )?;
     let seam_hz: Vec<f64> = seams.iter().filter_map(|s| s["f_hz"].as_f64()).collect();
@@ -244,200 +265,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Drops the samples of `t` at times below `seconds` (sample `k` is at `k / fs`).
+fn skip(t: &mut Trace, seconds: f64) -> Result<()> {
+    // The tolerance keeps a sample exactly at `seconds` despite rounding (0.1 * 100 Hz).
+    if seconds == 0.0 {
+        return Ok(());
+    }
+    let n = (seconds * t.fs - 1e-9).ceil().max(0.0);
+    if n >= t.x.len() as f64 {
+        return Err(Error::input(
+            "--skip",
+            format!(
+                "{seconds} s is not shorter than `{}`: {} samples at {} Hz are {} s",
+                t.name,
+                t.x.len(),
+                t.fs,
+                t.x.len() as f64 / t.fs
+            ),
+        ));
+    }
+    let n = n as usize;
+    t.x.drain(..n);
+    t.skipped = n;
+    Ok(())
+}
+
 /// Puts the trace name in front of a library error's origin.
 fn name_origin(e: Error, name: &str) -> Error {
     match e {
         Error::Input { origin, message } => Error::input(format!("{name}: {origin}"), message),
         other => other,
     }
-}
-
-/// The sample rate for `file`: `save_rate_hz` from `manifest.json` next to it, or
-/// `--sample-rate`.
-fn sample_rate(file: &Path, rate: Option<f64>) -> Result<f64> {
-    let manifest = file
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join("manifest.json");
-    if manifest.is_file() {
-        let text = std::fs::read_to_string(&manifest).map_err(|e| Error::io(&manifest, e))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-            Error::input(
-                manifest.display().to_string(),
-                format!("not valid JSON: {e}"),
-            )
-        })?;
-        let fs = v
-            .get("save_rate_hz")
-            .and_then(|r| r.as_f64())
-            .ok_or_else(|| {
-                Error::input(
-                    format!("{}: save_rate_hz", manifest.display()),
-                    "missing or not a number: expected the saved series' rate in Hz",
-                )
-            })?;
-        if !(fs.is_finite() && fs > 0.0) {
-            return Err(Error::input(
-                format!("{}: save_rate_hz", manifest.display()),
-                format!("{fs}: expected a positive rate in Hz"),
-            ));
-        }
-        if let Some(r) = rate {
-            if (r - fs).abs() > 1e-9 * fs {
-                return Err(Error::input(
-                    "--sample-rate",
-                    format!(
-                        "{r} Hz contradicts {} (save_rate_hz = {fs})",
-                        manifest.display()
-                    ),
-                ));
-            }
-        }
-        return Ok(fs);
-    }
-    rate.ok_or_else(|| {
-        Error::input(
-            file.display().to_string(),
-            "no sample rate: no manifest.json next to the file; give --sample-rate HZ",
-        )
-    })
-}
-
-fn read_traces(file: &Path, channels: &[String], rate: Option<f64>) -> Result<Vec<Trace>> {
-    let fname = file.display().to_string();
-    if !file.is_file() {
-        return Err(Error::io(
-            file,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file (or not a file)"),
-        ));
-    }
-    let ext = file
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let series: Vec<(Option<String>, Vec<f64>)> = match ext.as_str() {
-        "npz" => read_npz(file, channels)?
-            .into_iter()
-            .map(|(c, x)| (Some(c), x))
-            .collect(),
-        // A single series: `--channel` selects within multi-channel files only.
-        "npy" => vec![(None, read_npy(file)?)],
-        "csv" => read_csv(file, channels)?
-            .into_iter()
-            .map(|(c, x)| (Some(c), x))
-            .collect(),
-        _ => vec![(None, read_text(file)?)],
-    };
-    let fs = sample_rate(file, rate)?;
-    let meta = manifest_meta(file);
-    Ok(series
-        .into_iter()
-        .map(|(c, x)| Trace {
-            name: match &c {
-                Some(c) => format!("{fname}:{c}"),
-                None => fname.clone(),
-            },
-            x,
-            fs,
-            fig: FigMeta {
-                unit: c.as_ref().and_then(|c| meta.0.get(c).cloned()),
-                channel: c,
-                f_max: meta.1,
-            },
-        })
-        .collect())
-}
-
-fn is_time(name: &str) -> bool {
-    matches!(name, "t" | "time" | "t_s" | "time_s")
-}
-
-/// Picks the requested channels from `available` (all but time if none requested).
-fn pick(fname: &str, available: &[String], channels: &[String]) -> Result<Vec<String>> {
-    if channels.is_empty() {
-        let v: Vec<String> = available.iter().filter(|c| !is_time(c)).cloned().collect();
-        if v.is_empty() {
-            return Err(Error::input(fname, "no data channels (only a time column)"));
-        }
-        return Ok(v);
-    }
-    for c in channels {
-        if !available.contains(c) {
-            return Err(Error::input(
-                fname,
-                format!("unknown channel `{c}`: available {}", available.join(", ")),
-            ));
-        }
-    }
-    Ok(channels.to_vec())
-}
-
-fn read_npz(file: &Path, channels: &[String]) -> Result<Vec<(String, Vec<f64>)>> {
-    let fname = file.display().to_string();
-    let mut npz = Npz::open(file)?;
-    let names = npz.names().to_vec();
-    pick(&fname, &names, channels)?
-        .into_iter()
-        .map(|c| Ok((c.clone(), npz.array(&c)?)))
-        .collect()
-}
-
-fn read_csv(file: &Path, channels: &[String]) -> Result<Vec<(String, Vec<f64>)>> {
-    let fname = file.display().to_string();
-    let mut rd = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(file)
-        .map_err(|e| Error::input(&fname, format!("cannot read CSV: {e}")))?;
-    let header: Vec<String> = rd
-        .headers()
-        .map_err(|e| Error::input(format!("{fname}:1"), format!("bad header: {e}")))?
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let chosen = pick(&fname, &header, channels)?;
-    let idx: Vec<usize> = chosen
-        .iter()
-        .map(|c| header.iter().position(|h| h == c).unwrap_or(0))
-        .collect();
-    let mut cols = vec![Vec::new(); idx.len()];
-    for (r, rec) in rd.records().enumerate() {
-        let line = r + 2;
-        let rec = rec.map_err(|e| Error::input(format!("{fname}:{line}"), format!("{e}")))?;
-        for (k, &i) in idx.iter().enumerate() {
-            let cell = rec.get(i).unwrap_or("");
-            let v: f64 = cell.parse().map_err(|_| {
-                Error::input(
-                    format!("{fname}:{line}"),
-                    format!("column `{}`: `{cell}` is not a number", chosen[k]),
-                )
-            })?;
-            cols[k].push(v);
-        }
-    }
-    Ok(chosen.into_iter().zip(cols).collect())
-}
-
-fn read_text(file: &Path) -> Result<Vec<f64>> {
-    let fname = file.display().to_string();
-    let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let mut x = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let l = line.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
-        }
-        let v: f64 = l.parse().map_err(|_| {
-            Error::input(
-                format!("{fname}:{}", i + 1),
-                format!("`{l}` is not a number: expected one value per line"),
-            )
-        })?;
-        x.push(v);
-    }
-    Ok(x)
 }
 
 /// `frequency_hz` then one ASD column per trace over the union of their frequencies
@@ -482,6 +340,7 @@ fn write_json(
     traces: &[Trace],
     spectra: &[Spectrum],
     method: Method,
+    skip_s: f64,
     seams: &[serde_json::Value],
 ) -> Result<serde_json::Value> {
     let per: Vec<serde_json::Value> = traces
@@ -491,6 +350,7 @@ fn write_json(
             serde_json::json!({
                 "name": t.name,
                 "samples": t.x.len(),
+                "skipped_samples": t.skipped,
                 "sample_rate_hz": t.fs,
                 "frequencies": s.len(),
                 "frequency_range_hz": range(s.f.iter().cloned()),
@@ -505,6 +365,7 @@ fn write_json(
     let s0 = &spectra[0];
     let doc = serde_json::json!({
         "method": method,
+        "skip_s": skip_s,
         "window": s0.window.name(),
         "enbw_bins": s0.enbw_bins,
         "overlap": s0.overlap,
@@ -516,35 +377,6 @@ fn write_json(
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::failed(e.to_string()))?;
     armlock::io::write_bytes_atomic(path, text)?;
     Ok(doc)
-}
-
-/// Channel units and the decimator's passband edge from the `manifest.json` next to `file`
-/// (empty if there is none or it says nothing; the rate itself is read by [`sample_rate`]).
-fn manifest_meta(file: &Path) -> (std::collections::HashMap<String, String>, Option<f64>) {
-    let path = file
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join("manifest.json");
-    let Some(v) = std::fs::read_to_string(&path)
-        .ok()
-        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-    else {
-        return Default::default();
-    };
-    let units = v["channels"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|c| Some((c["name"].as_str()?.into(), c["unit"].as_str()?.into())))
-                .collect()
-        })
-        .unwrap_or_default();
-    // Decimated (saved below the simulation rate): flat to 0.4 of the saved rate.
-    let f_max = match (v["sample_rate_hz"].as_f64(), v["save_rate_hz"].as_f64()) {
-        (Some(sim), Some(save)) if save < sim => Some(0.4 * save),
-        _ => None,
-    };
-    (units, f_max)
 }
 
 fn plot(args: &Args, traces: &[Trace], spectra: &[Spectrum], seams: &[f64]) -> anyhow::Result<()> {
