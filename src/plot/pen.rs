@@ -245,7 +245,10 @@ impl<DB: DrawingBackend> Pen<'_, DB> {
     pub(crate) fn text(&self, s: &str, at: (i32, i32), st: &TextStyle) -> DResult {
         let mut st = st.clone();
         st.font = st.font.resize(st.font.get_size() * self.k as f64);
-        self.root.draw_text(s, &st, self.ipx(at)).map_err(Self::err)
+        let s = super::text::clean(s);
+        self.root
+            .draw_text(&s, &st, self.ipx(at))
+            .map_err(Self::err)
     }
 
     pub(crate) fn circle(&self, at: (i32, i32), r: u32, st: ShapeStyle) -> DResult {

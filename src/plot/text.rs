@@ -37,8 +37,24 @@ pub(crate) fn ensure_font() -> Result<()> {
     .map_err(Error::failed)
 }
 
+/// `s` as drawn: without the characters XML 1.0 does not allow (control characters, tab
+/// and newline included, since a label is one line; U+FFFE, U+FFFF). Every text of a figure
+/// passes through here, so a NUL or an ESC in a design name cannot make the SVG malformed
+/// whatever the caller checked. The five XML specials (`&<>"'`) are escaped as entities by
+/// the SVG backend (plotters-svg `escape_and_push`), for text and attributes alike;
+/// `tests/it/plot_escape.rs` checks both on a rendered figure.
+pub(crate) fn clean(s: &str) -> std::borrow::Cow<'_, str> {
+    let bad = |c: char| c.is_control() || c == '\u{fffe}' || c == '\u{ffff}';
+    if s.chars().any(bad) {
+        std::borrow::Cow::Owned(s.chars().filter(|&c| !bad(c)).collect())
+    } else {
+        std::borrow::Cow::Borrowed(s)
+    }
+}
+
 /// Width and height of `text` in px at `size` (a rough estimate if the font fails).
 pub(crate) fn text_size(text: &str, size: f64, bold: bool) -> (i32, i32) {
+    let text = &*clean(text);
     let style = if bold {
         FontStyle::Bold
     } else {
