@@ -181,7 +181,12 @@ pub fn run_recorded(
         guard_hz: Some(cfg.guard_hz),
         options: vec![format!("armlock reproduce: {name}")],
     };
-    let mut w = RunWriter::create(dir, info, saver, WriterOptions::default())?;
+    // Only the channels the model has (econ has no repeater), as `armlock simulate` writes.
+    const GRACE: crate::sim::sink::ChannelSet<{ crate::sim::sink::NCHAN }> =
+        crate::sim::sink::grace_channels(&[0]);
+    let absent = crate::sim::model_entry(cfg.model).absent;
+    let opts = WriterOptions::default();
+    let mut w = RunWriter::create_without(dir, info, saver, opts, &GRACE, absent)?;
     let result = sim.run(cfg.seed, &mut w, Control::default());
     let manifest = w.finish(&result)?;
     let outcome = result?;
