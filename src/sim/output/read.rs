@@ -159,8 +159,22 @@ pub fn read_npy_from(mut r: impl Read, size: u64, origin: &str) -> Result<Vec<f6
         ));
     }
     let need = need.unwrap_or(0) as usize;
-    let mut raw = vec![0u8; need];
-    r.read_exact(&mut raw).map_err(io)?;
+    // Grow with the bytes actually read: a forged size (an archive entry's header) cannot
+    // make this allocate up front.
+    let mut raw = Vec::with_capacity(need.min(1 << 20));
+    r.by_ref()
+        .take(need as u64)
+        .read_to_end(&mut raw)
+        .map_err(io)?;
+    if raw.len() < need {
+        return Err(Error::input(
+            origin,
+            format!(
+                "the .npy data ends after {} of {need} bytes: truncated",
+                raw.len()
+            ),
+        ));
+    }
     Ok(match dtype {
         Dtype::F8 => raw
             .chunks_exact(8)
