@@ -138,8 +138,32 @@ impl Figure {
     }
 
     /// Write `dir/stem.svg` and `dir/stem.png` (creating `dir`), returning both paths.
+    /// With [`STRICT_ENV`] set, a figure that fails [`Figure::check`] is an error instead.
     pub fn save(&self, dir: impl AsRef<Path>, stem: &str) -> Result<Vec<PathBuf>> {
+        if strict() {
+            self.save_checked(dir, stem)
+        } else {
+            self.save_unchecked(dir.as_ref(), stem)
+        }
+    }
+
+    /// [`Figure::save`] that first runs [`Figure::check`] and refuses a figure with a
+    /// legend over data or an axis with fewer than three labelled ticks.
+    pub fn save_checked(&self, dir: impl AsRef<Path>, stem: &str) -> Result<Vec<PathBuf>> {
         let dir = dir.as_ref();
+        let problems = self.check()?;
+        if !problems.is_empty() {
+            let list: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+            return Err(Error::failed(format!(
+                "figure {}: {}",
+                dir.join(format!("{stem}.svg")).display(),
+                list.join("; ")
+            )));
+        }
+        self.save_unchecked(dir, stem)
+    }
+
+    fn save_unchecked(&self, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let svg = dir.join(format!("{stem}.svg"));
         let png = dir.join(format!("{stem}.png"));
@@ -147,4 +171,13 @@ impl Figure {
         self.write_png(&png)?;
         Ok(vec![svg, png])
     }
+}
+
+/// Environment variable that makes [`Figure::save`] (and the report's figures) refuse a
+/// figure failing [`Figure::check`]: the tests run every command with it set.
+pub const STRICT_ENV: &str = "ARMLOCK_STRICT_FIGURES";
+
+/// Whether [`STRICT_ENV`] is set (to anything but empty or `0`).
+pub fn strict() -> bool {
+    std::env::var_os(STRICT_ENV).is_some_and(|v| !v.is_empty() && v != "0")
 }

@@ -57,7 +57,7 @@ mod text;
 mod ticks;
 
 pub use check::{check, PanelGeometry, Problem};
-pub use figure::{Cell, Figure};
+pub use figure::{strict, Cell, Figure, STRICT_ENV};
 pub use frame::{Frame, LegendBox};
 pub use geom::decimate_minmax;
 pub use panel::{break_wraps, Item, Legend, Marker, Panel, Series, SeriesKind};

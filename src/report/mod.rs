@@ -409,6 +409,13 @@ fn write_report(dir: &Path, page: &Page, summary: &Value) -> Result<Vec<PathBuf>
             .as_bytes(),
     )?;
     for f in page.figures() {
+        if crate::plot::strict() && !f.problems.is_empty() {
+            return Err(Error::failed(format!(
+                "figure {}.svg: {}",
+                f.stem,
+                f.problems.join("; ")
+            )));
+        }
         put(&format!("{}.svg", f.stem), f.svg.as_bytes())?;
         if !f.png.is_empty() {
             put(&format!("{}.png", f.stem), &f.png)?;
