@@ -235,7 +235,6 @@ fn series_figure(o: &ChainOutput) -> armlock::plot::Figure {
 }
 
 fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
-    let a = |v: &[f64]| Array1::from_vec(v.to_vec());
     let grid =
         |t0: f64, n: usize| -> Vec<f64> { (0..n).map(|k| t0 + k as f64 * o.series.dt).collect() };
     let ow = &o.series.one_way_hz;
@@ -243,17 +242,45 @@ fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
     let t_series = grid(o.t0_s, ow.len());
     let t_raw = grid(o.raw_t0_s, o.doppler_raw_hz.len());
     armlock::io::write_atomic(path, |w| {
+        // The zip writer's `Drop` retries a failed write and prints the failure raw; behind
+        // the latch it sees success and the first error is reported once, with the file.
+        let mut latched = None;
+        let result = write_arrays(
+            std::io::BufWriter::new(armlock::io::Latch::new(w.get_mut(), &mut latched)),
+            o,
+            &[
+                ("t", &t_series[..]),
+                ("doppler_one_way", &ow[..]),
+                ("doppler_round_trip", &rt[..]),
+                ("t_raw", &t_raw[..]),
+                ("doppler_raw", &o.doppler_raw_hz[..]),
+                ("t_input", &o.data.t_s[..]),
+            ],
+        );
+        match latched {
+            Some(e) => Err(e),
+            None => result,
+        }
+    })?;
+    Ok(())
+}
+
+/// The arrays of `doppler.npz` into `w`: `first`, then the input's own.
+fn write_arrays<W: std::io::Write + std::io::Seek>(
+    w: W,
+    o: &ChainOutput,
+    first: &[(&str, &[f64])],
+) -> std::io::Result<()> {
+    let a = |v: &[f64]| Array1::from_vec(v.to_vec());
+    {
         let mut npz = ndarray_npy::NpzWriter::new(w);
         let mut add = |name: &str, v: &[f64]| {
             npz.add_array(name, &a(v))
                 .map_err(|e| std::io::Error::other(format!("writing array {name}: {e}")))
         };
-        add("t", &t_series)?;
-        add("doppler_one_way", ow)?;
-        add("doppler_round_trip", &rt)?;
-        add("t_raw", &t_raw)?;
-        add("doppler_raw", &o.doppler_raw_hz)?;
-        add("t_input", &o.data.t_s)?;
+        for (name, v) in first {
+            add(name, v)?;
+        }
         match o.data.kind {
             Kind::Range => {
                 add("range", &o.data.values)?;
@@ -267,8 +294,7 @@ fn write_npz(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
         npz.finish()
             .map(|_| ())
             .map_err(|e| std::io::Error::other(format!("finishing the npz: {e}")))
-    })?;
-    Ok(())
+    }
 }
 
 fn write_csv(path: &Path, o: &ChainOutput) -> anyhow::Result<()> {
