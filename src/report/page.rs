@@ -140,6 +140,14 @@ pub fn html_escape(s: &str) -> String {
 }
 
 /// An SVG document without its XML prolog, ready to inline in HTML.
+/// The `width` attribute of the `<svg>` element (px).
+fn svg_width(svg: &str) -> Option<u32> {
+    let tag = &svg[svg.find("<svg")?..];
+    let tag = &tag[..tag.find('>')?];
+    let w = &tag[tag.find(" width=\"")? + 8..];
+    w[..w.find('"')?].parse().ok()
+}
+
 fn inline_svg(svg: &str) -> &str {
     match svg.find("<svg") {
         Some(i) => &svg[i..],
@@ -220,9 +228,13 @@ impl Page {
                         h.push_str("</tbody></table></div>\n");
                     }
                     Block::Figure(f) => {
+                        // On a narrow screen a figure keeps 85 % of its size (tick labels
+                        // of 14 px or more) and scrolls sideways, like a wide table, rather
+                        // than shrinking its text below legibility.
+                        let min = svg_width(&f.svg).map_or(0, |w| w * 85 / 100);
                         let _ = writeln!(
                             h,
-                            "<figure id=\"fig-{}\">\n{}\n<figcaption>{}</figcaption>\n</figure>",
+                            "<figure id=\"fig-{}\">\n<div class=\"scroll\"><div style=\"min-width:{min}px\">{}</div></div>\n<figcaption>{}</figcaption>\n</figure>",
                             html_escape(&f.stem),
                             inline_svg(&f.svg),
                             html_escape(&f.caption)
@@ -293,6 +305,7 @@ main{max-width:1000px;margin:0 auto;padding:1.5em;background:#fff}\
 h1{margin-bottom:0.2em}.subtitle{color:#a33;font-weight:600}\
 h2{border-bottom:1px solid #ddd;padding-bottom:0.2em;margin-top:2em}\
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}\
+.scroll{overflow-x:auto}@media (max-width:900px){main{padding:0.8em}}\
 figcaption{font-size:0.9em;color:#444;margin-top:0.4em}\
 .table{overflow-x:auto}table{border-collapse:collapse;font-size:0.9em;width:100%}\
 th,td{border:1px solid #ddd;padding:0.35em 0.5em;text-align:left;vertical-align:top}\
@@ -328,6 +341,8 @@ mod tests {
         assert!(!h.contains("http://") && !h.contains("https://"));
         let m = p.to_markdown();
         assert!(m.contains("a\\|b") && m.contains("![f](f.svg)"));
+        assert_eq!(svg_width("<?xml?><svg width=\"1100\" height=\"5\">"), Some(1100));
+        assert_eq!(svg_width("<svg height=\"5\">"), None);
     }
 
     #[test]

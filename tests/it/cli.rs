@@ -111,7 +111,8 @@ fn every_help_has_the_same_sections() {
                     "reproduce" => "[default: armlock-report]".to_string(),
                     c => format!("[default: armlock-{c}]"),
                 };
-                assert!(help.contains(&want), "{args:?}: expected {want}:\n{help}");
+                let flat = help.split_whitespace().collect::<Vec<_>>().join(" ");
+                assert!(flat.contains(&want), "{args:?}: expected {want}:\n{help}");
             }
             // The long form puts the description on the next line.
             let lines: Vec<&str> = help.lines().collect();

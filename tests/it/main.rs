@@ -1,4 +1,4 @@
-//! All integration tests in one binary (one link instead of 36 after a library change).
+//! All integration tests in one binary (one link instead of many after a library change).
 //! One module per area; shared helpers in `common`. Run one area with e.g.
 //! `cargo test --release --test it sim_link::`.
 
@@ -6,16 +6,21 @@ mod common;
 
 mod analyze_cli;
 mod asd_cli;
+mod asd_skip;
 mod cli;
+mod cli_docs;
 mod design_errors;
 mod design_expr;
 mod design_presets;
 mod doppler_chain;
 mod doppler_cli;
 mod figures;
+mod figures_cli;
 mod filter_decimate;
 mod filter_discretise;
+mod full_disk;
 mod fuzz;
+mod fuzz_asd;
 mod hardening;
 mod lisa;
 mod lisa_core;
@@ -28,6 +33,7 @@ mod output_roundtrip;
 mod output_safety;
 mod plot_axes;
 mod plot_decimate;
+mod plot_escape;
 mod plot_render;
 mod plot_robust;
 mod readers_l1b;
