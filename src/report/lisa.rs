@@ -81,7 +81,10 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     let f = log_grid(1e-4, 10.0, 4000);
     let (mut mag, mut ph) = (
         Panel::loglog("Frequency [Hz]", "|P_k|"),
-        Panel::new(Axis::log("Frequency [Hz]"), Axis::linear("Phase [deg]")),
+        Panel::new(
+            Axis::log("Frequency [Hz]"),
+            Axis::linear("Phase [deg]").range(-180.0, 180.0).step(90.0),
+        ),
     );
     let colors = [
         Color::GREY,
@@ -99,7 +102,7 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
         ph = ph.series(Series::line(*name, &f, &a).color(c));
     }
     let fig = Figure::new("lisa-mdal arms: |P_k| and phase of every sensor (E = 1, Table 5)")
-        .panel(mag.legend(Legend::TopLeft))
+        .panel(mag.legend(Legend::Outside))
         .panel(ph.legend(Legend::Hidden));
     files.extend(fig.save(out, "fig19_sensors")?);
 
@@ -142,15 +145,21 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     let pre = Curve::prestabilised_laser([1e-4, 1.0]);
     let tdi_v: Vec<f64> = fb.iter().map(|&x| tdi.at(x)).collect();
     let pre_v: Vec<f64> = fb.iter().map(|&x| pre.at(x)).collect();
-    let panel = Panel::loglog("Frequency [Hz]", "ASD [Hz/sqrt(Hz)]")
-        .series(Series::line("total", &fb, col(&|p| p.total)).color(Color::BLACK))
+    // The total (wide, under the terms) stays visible where the laser term equals it; the
+    // legend goes outside, since every corner holds data.
+    let panel = Panel::loglog("Frequency [Hz]", "ASD [Hz/√Hz]")
+        .series(
+            Series::line("total", &fb, col(&|p| p.total))
+                .color(Color::BLACK)
+                .width(5),
+        )
         .series(Series::line("laser", &fb, col(&|p| p.laser)).color(Color::BLUE))
         .series(Series::line("shot", &fb, col(&|p| p.shot)).color(Color::GREEN))
         .series(Series::line("clock", &fb, col(&|p| p.clock)).color(Color::VERMILLION))
         .series(Series::line("motion", &fb, col(&|p| p.motion)).color(Color::GREY))
         .series(Series::line("TDI capability", &fb, &tdi_v).dashed())
         .series(Series::line("pre-stabilised laser req.", &fb, &pre_v).dashed())
-        .legend(Legend::TopRight);
+        .legend(Legend::Outside);
     files.extend(
         Figure::new("lisa-mdal: eq. 34 noise budget (2 dtau = 0.51 s, E = 1)")
             .panel(panel)

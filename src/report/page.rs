@@ -304,7 +304,7 @@ const CSS: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-seri
 main{max-width:1000px;margin:0 auto;padding:1.5em;background:#fff}\
 h1{margin-bottom:0.2em}.subtitle{color:#a33;font-weight:600}\
 h2{border-bottom:1px solid #ddd;padding-bottom:0.2em;margin-top:2em}\
-figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}\
+figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee;box-sizing:border-box;display:block}\
 .scroll{overflow-x:auto}@media (max-width:900px){main{padding:0.8em}}\
 figcaption{font-size:0.9em;color:#444;margin-top:0.4em}\
 .table{overflow-x:auto}table{border-collapse:collapse;font-size:0.9em;width:100%}\
@@ -341,7 +341,10 @@ mod tests {
         assert!(!h.contains("http://") && !h.contains("https://"));
         let m = p.to_markdown();
         assert!(m.contains("a\\|b") && m.contains("![f](f.svg)"));
-        assert_eq!(svg_width("<?xml?><svg width=\"1100\" height=\"5\">"), Some(1100));
+        assert_eq!(
+            svg_width("<?xml?><svg width=\"1100\" height=\"5\">"),
+            Some(1100)
+        );
         assert_eq!(svg_width("<svg height=\"5\">"), None);
     }
 

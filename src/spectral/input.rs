@@ -119,12 +119,36 @@ pub fn parse_csv(text: &str, origin: &str, channels: &[String]) -> Result<Vec<(S
     Ok(chosen.into_iter().zip(cols).collect())
 }
 
-/// The 1-based line of byte `at` of `text` (`\n`, `\r\n` or a lone `\r` end a line).
+/// The 1-based line of the record at byte `at` of `text` (`\n`, `\r\n` or a lone `\r` end
+/// a line). The reader reports a record after comment lines at the first comment's offset,
+/// so comment lines there are stepped over.
 fn line_at(text: &str, at: u64) -> usize {
-    let b = &text.as_bytes()[..(at as usize).min(text.len())];
-    let lone_cr = b.windows(2).filter(|w| w[0] == b'\r' && w[1] != b'\n').count()
+    let b = text.as_bytes();
+    let mut at = (at as usize).min(b.len());
+    let mut line = 1 + count_ends(&b[..at]);
+    while b.get(at) == Some(&b'#') {
+        match b[at..].iter().position(|&c| c == b'\n' || c == b'\r') {
+            Some(k) => {
+                at += k + 1;
+                if b[at - 1] == b'\r' && b.get(at) == Some(&b'\n') {
+                    at += 1;
+                }
+                line += 1;
+            }
+            None => break,
+        }
+    }
+    line
+}
+
+/// Line ends in `b`: `\n`, `\r\n` (once) and lone `\r`.
+fn count_ends(b: &[u8]) -> usize {
+    let lone_cr = b
+        .windows(2)
+        .filter(|w| w[0] == b'\r' && w[1] != b'\n')
+        .count()
         + usize::from(b.last() == Some(&b'\r'));
-    1 + b.iter().filter(|&&c| c == b'\n').count() + lone_cr
+    b.iter().filter(|&&c| c == b'\n').count() + lone_cr
 }
 
 /// One number per line (blank lines and `#` comments skipped).

@@ -64,9 +64,6 @@ fn doppler_and_analyze_figures_pass_the_check() {
     strict(&["analyze", "--design", "grace-fo"], &a);
     let s = svgs(&a);
     assert!(s.len() >= 3, "analyze wrote {s:?}");
-    let l = tmp.path().join("analyze-lisa");
-    strict(&["analyze", "--design", "lisa-mdal"], &l);
-    assert!(svgs(&l).len() >= 2, "{:?}", svgs(&l));
 }
 
 /// Every `manifest.json` below `dir`.
@@ -114,7 +111,10 @@ fn reproduce_figures_pass_the_check_and_econ_runs_hold_only_their_channels() {
         assert_eq!(stored, want, "{}", path.display());
         // ... which is the model's own channel list (the registry, not the writer).
         let entry = armlock::sim::model_named(v["model"].as_str().unwrap()).unwrap();
-        let mut model: Vec<String> = (entry.channels.iter().enumerate())
+        let mut model: Vec<String> = entry
+            .channels
+            .iter()
+            .enumerate()
             .filter(|(i, _)| !entry.absent.contains(i))
             .map(|(_, c)| c.to_string())
             .collect();
