@@ -32,6 +32,15 @@ pub struct LisaClaim {
     pub agreement: String,
     /// Why, for anything but agreement.
     pub reason: String,
+    /// Ours with our own E (lisa-mdal-e, lisa-mdal-e-2.5gm), where it applies.
+    pub ours_e: String,
+}
+
+impl LisaClaim {
+    fn e(mut self, ours_e: String) -> Self {
+        self.ours_e = ours_e;
+        self
+    }
 }
 
 fn claim(q: &str, paper: &str, ours: String, agreement: &str, reason: &str) -> LisaClaim {
@@ -41,6 +50,7 @@ fn claim(q: &str, paper: &str, ours: String, agreement: &str, reason: &str) -> L
         ours,
         agreement: agreement.into(),
         reason: reason.into(),
+        ours_e: String::new(),
     }
 }
 
@@ -49,6 +59,7 @@ struct Summary<'a> {
     study: &'static str,
     analyses: &'a [TwoArmAnalysis],
     acquisition_peaks_hz: Vec<(String, f64, f64)>,
+    orbit_pulling: &'a [super::lisa_pulling::PullingSummary],
     claims: &'a [LisaClaim],
     time_domain: &'static str,
 }
@@ -69,8 +80,10 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     let sys = System::from_design(&Design::load("lisa-mdal")?)?;
     let small = System::from_design(&Design::load("lisa-mdal-2.5gm")?)?;
+    let sys_e = System::from_design(&Design::load("lisa-mdal-e")?)?;
+    let small_e = System::from_design(&Design::load("lisa-mdal-e-2.5gm")?)?;
     let mut analyses = Vec::new();
-    for s in [&sys, &small] {
+    for s in [&sys, &small, &sys_e, &small_e] {
         progress(&format!("scanning {}", s.name()));
         analyses.push(analyze_two_arm(s, &ScanSettings::default(), &|_, _| {})?);
     }
@@ -185,11 +198,28 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
         sys.loop_delay_s,
     )?;
     let short_tdi = [3e-3, 1.0].map(|f| crate::response::lisa::tdi_margin(&short, &n, f));
-    let claims = claims(&analyses, &acq, short_tdi);
+    // The same with our E.
+    let our_e = match sys_e.two_arm_loop()?.sensor() {
+        AnySensor::Mdal(m) => Some(m.e().clone()),
+        _ => None,
+    };
+    let short_e = crate::sensor::TwoArmLoop::new(
+        sys.controller.clone(),
+        crate::sensor::Mdal::new(&short_arms, our_e, None, None, "sensor")?.into(),
+        short_arms,
+        sys.loop_delay_s,
+    )?;
+    let short_e_tdi = [3e-3, 1.0].map(|f| crate::response::lisa::tdi_margin(&short_e, &n, f));
+
+    progress("steady-state pulling over the Keplerian orbits");
+    let pulling = super::lisa_pulling::pulling_study(&[&small, &small_e], out, &mut files)?;
+    let mut claims = claims(&analyses, &acq, [short_tdi, short_e_tdi]);
+    claims.push(pulling_claim(&pulling));
     let summary = Summary {
         study: "lisa-mdal",
         analyses: &analyses,
         acquisition_peaks_hz: acq.iter().map(|(n, v, d)| (n.clone(), *v, *d)).collect(),
+        orbit_pulling: &pulling,
         claims: &claims,
         time_domain: "GAP: the two-arm time-domain model (src/sim/lisa.rs, 'lisasim') has not \
                       landed; no time-domain LISA result is included",
@@ -204,9 +234,57 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> Vec<LisaClaim> {
+fn pulling_claim(p: &[super::lisa_pulling::PullingSummary]) -> LisaClaim {
+    let txt = |q: &super::lisa_pulling::PullingSummary| {
+        format!(
+            "{:.3} kHz p-p over {:.0} days (common {:.3} kHz, differential {:.2e} Hz; \
+             inputs Delta+ {:.2} kHz, Delta- {:.3} MHz p-p)",
+            q.peak_to_peak_hz / 1e3,
+            q.span_days,
+            q.common_ptp_hz / 1e3,
+            q.differential_ptp_hz,
+            q.input_ptp_hz[0] / 1e3,
+            q.input_ptp_hz[1] / 1e6
+        )
+    };
+    let ok = p.iter().all(|q| q.peak_to_peak_hz < 8e6);
+    claim(
+        "steady-state pulling y+ Delta+ + y- Delta- (eq. 25)",
+        "< 8 MHz p-p over 800 days, dominated by the common part",
+        p.first().map_or("none".into(), txt),
+        if ok { "agrees" } else { "differs" },
+        "2.5 Gm Keplerian orbits (2 years, fig_pulling_orbit), error = the whole round-trip \
+         Doppler of each arm (no estimate: the upper bound; a 1 % estimate error gives 1 % of \
+         it); the paper's orbits (~15 MHz Doppler, 5 Gm) and error model differ, so only the \
+         bound and the common dominance compare",
+    )
+    .e(p.get(1).map_or(String::new(), txt))
+}
+
+fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [[f64; 2]; 2]) -> Vec<LisaClaim> {
     let (m, s) = (&a[0], &a[1]);
+    let (me, se) = (&a[2], &a[3]);
     let sc = &m.scan;
+    let stab = |x: &TwoArmAnalysis| {
+        format!(
+            "{} ({} encirclements)",
+            if x.scan.stable { "stable" } else { "UNSTABLE" },
+            x.scan.encirclements
+        )
+    };
+    let worst = |x: &TwoArmAnalysis| {
+        x.scan.worst.first().map_or("none".into(), |c| {
+            format!("{:.2} deg at {:.4} Hz", c.phase_margin_deg, c.f)
+        })
+    };
+    let amp = |x: &TwoArmAnalysis| {
+        format!(
+            "{:.2} at {:.0} Hz",
+            x.scan.max_amplification, x.scan.max_amplification_f
+        )
+    };
+    let short_e = short[1];
+    let short = short[0];
     let g3 = sc
         .named
         .iter()
@@ -233,7 +311,8 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
             ),
             if sc.stable { "agrees" } else { "differs" },
             &format!("{e1}: margins of ~1 deg at the dual sensor's nulls"),
-        ),
+        )
+        .e(stab(me)),
         claim(
             "lowest phase margin",
             "> 30 deg",
@@ -246,35 +325,45 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
                 "differs"
             },
             e1,
-        ),
+        )
+        .e(worst(me)),
         claim(
             "|L| at 3 mHz",
             "~87,000",
             format!("{g3:.0}"),
             rel(g3, 87e3, 0.05),
             "within 5 %",
-        ),
+        )
+        .e(me
+            .scan
+            .named
+            .iter()
+            .find(|g| g.f == 3e-3)
+            .map_or(String::new(), |g| format!("{:.0}", g.open_loop))),
         claim(
             "lower UGF",
             "4.8 uHz",
             format!("{:.4e} Hz", ugf(sc.lower_ugf)),
             rel(ugf(sc.lower_ugf), 4.8e-6, 0.02),
             "g2 = 20 was chosen (LISA.md) to put it there",
-        ),
+        )
+        .e(format!("{:.4e} Hz", ugf(me.scan.lower_ugf))),
         claim(
             "upper UGF",
             "14.7 kHz",
             format!("{:.0} Hz", ugf(sc.upper_ugf)),
             rel(ugf(sc.upper_ugf), 14.7e3, 0.02),
             "",
-        ),
+        )
+        .e(format!("{:.0} Hz", ugf(me.scan.upper_ugf))),
         claim(
             "unity-gain crossings",
             "hundreds of thousands",
             format!("{}", sc.crossings),
             "agrees",
             "",
-        ),
+        )
+        .e(format!("{}", me.scan.crossings)),
         claim(
             "max noise amplification",
             "< 2 at the nulls, ~5 near 15 kHz",
@@ -288,14 +377,16 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
                 "differs"
             },
             "judged against the paper's upper figure of ~5; where ours peaks is shown",
-        ),
+        )
+        .e(amp(me)),
         claim(
             "TDI margin at 3 mHz (Table 11, 0.51 s)",
             "5",
             format!("{:.2}", tdi(m, 0)),
             rel(tdi(m, 0), 5.0, 0.1),
             "laser-limited at 3 mHz: 30 kHz/f/|L| against 600 Hz/sqrt(Hz)",
-        ),
+        )
+        .e(format!("{:.2}", tdi(me, 0))),
         claim(
             "TDI margin at 1 Hz (Table 11, 0.51 s)",
             "5",
@@ -304,7 +395,8 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
             "laser-limited (the sensing noises are orders below, fig23): the margin is the \
              suppression |1+L(1 Hz)|, lowered by the MDAL response near the dual sensor's \
              first null 1/(2 dtau) with E = 1. Unresolved",
-        ),
+        )
+        .e(format!("{:.2}", tdi(me, 1))),
         claim(
             "TDI margins at 2 dtau = 0.026 s (Table 11)",
             "1.8 / 2.4",
@@ -317,7 +409,8 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
             "1 Hz agrees within 10 %; at 3 mHz ours stays laser-limited: the paper's 1.8 needs a \
              sensing-noise term through E/(s dtau) larger than the laser's, and ours (E = 1, \
              LISA.md's levels) is orders smaller. Unresolved",
-        ),
+        )
+        .e(format!("{:.2} / {:.2}", short_e[0], short_e[1])),
         claim(
             "lisa-mdal-2.5gm (controller kept)",
             "not in the paper",
@@ -333,7 +426,13 @@ fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [f64; 2]) -> 
             ),
             "not comparable",
             "2.5e9 m arms at the largest 2-year mismatch of the Keplerian orbits",
-        ),
+        )
+        .e(format!(
+            "{}, lowest margin {}, max amplification {}",
+            stab(se),
+            worst(se),
+            amp(se)
+        )),
         claim(
             "lock acquisition peaks (Fig. 22)",
             "460 / 90 / 4 MHz",
@@ -363,15 +462,20 @@ fn page(claims: &[LisaClaim]) -> String {
          unstable** (margins of about a degree near the dual sensor's nulls); see \
          docs/lisa.md. Figures: fig19_sensors, fig22_acquisition, fig23_budget, \
          fig26_27_loop. **Time domain: gap** (the two-arm model has not landed).\n\n\
-         | quantity | paper | ours | agreement | reason |\n|---|---|---|---|---|\n",
+         The column \"ours, our E\" is lisa-mdal-e (and lisa-mdal-e-2.5gm): the same loop with \
+         our own E, a 0.3 Hz first-order low pass (docs/lisa.md); the agreement column judges \
+         the E = 1 reading. Steady-state pulling: fig_pulling_orbit.\n\n\
+         | quantity | paper | ours (E = 1) | ours, our E | agreement | reason |\n\
+         |---|---|---|---|---|---|\n",
     );
     for c in claims {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} |",
             cell(&c.quantity),
             cell(&c.paper),
             cell(&c.ours),
+            cell(&c.ours_e),
             cell(&c.agreement),
             cell(&c.reason)
         );

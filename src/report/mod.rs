@@ -14,6 +14,7 @@
 pub mod claims;
 pub mod freq;
 pub mod lisa;
+pub mod lisa_pulling;
 pub mod metrics;
 pub mod page;
 pub mod runs;

@@ -223,7 +223,8 @@ pub struct TwoArmResult {
 /// The null-aware scan analysis of `req`'s design if it needs one
 /// ([`System::needs_scan`]: two arms, a sensor, a long arm), else `None` (use [`analyze`]).
 /// `progress(done, total)` is called as the scan walks. The Doppler and grid settings of
-/// `req` do not apply; `summary.json` is written to `req.out`.
+/// `req` do not apply; `summary.json` (with each requirement's PASS/FAIL) is written to
+/// `req.out`, and with `req.figures` the `loop` and `budget` figures (SVG and PNG).
 pub fn analyze_two_arm(
     req: &AnalyzeRequest,
     progress: &dyn Fn(u64, u64),
@@ -239,8 +240,20 @@ pub fn analyze_two_arm(
     let mut files = Vec::new();
     if let Some(out) = &req.out {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        if req.figures {
+            // |L|, |1/(1+L)| and the eq. 34 budget against the design's requirements.
+            let lp = system.two_arm_loop()?;
+            let figs = crate::response::lisa_figures::two_arm_figures(
+                &lp,
+                &system.design.requirements,
+                system.name(),
+            )?;
+            for (stem, fig) in figs {
+                files.extend(fig.save(out, stem)?);
+            }
+        }
         let path = out.join("summary.json");
-        std::fs::write(&path, &json).map_err(|e| Error::io(&path, e))?;
+        crate::io::write_bytes_atomic(&path, &json)?;
         files.push(path);
     }
     Ok(Some(TwoArmResult {

@@ -55,7 +55,9 @@ fn preset_table_and_names_agree() {
             "table2",
             "grace-fo-tuned",
             "lisa-mdal",
-            "lisa-mdal-2.5gm"
+            "lisa-mdal-2.5gm",
+            "lisa-mdal-e",
+            "lisa-mdal-e-2.5gm"
         ]
     );
     // The GRACE-FO presets state every single-arm section (the LISA ones: tests/it/lisa.rs).

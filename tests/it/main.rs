@@ -19,6 +19,8 @@ mod fuzz;
 mod hardening;
 mod lisa;
 mod lisa_core;
+mod lisa_e;
+mod lisa_pulling;
 mod lisa_sim;
 mod noise_sources;
 mod output_ensemble;
