@@ -64,7 +64,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "lisa-mdal-2.5gm",
         include_str!("../../designs/lisa-mdal-2.5gm.toml"),
     ),
-    ("lisa-mdal-e", include_str!("../../designs/lisa-mdal-e.toml")),
+    (
+        "lisa-mdal-e",
+        include_str!("../../designs/lisa-mdal-e.toml"),
+    ),
     (
         "lisa-mdal-e-2.5gm",
         include_str!("../../designs/lisa-mdal-e-2.5gm.toml"),

@@ -261,7 +261,11 @@ fn pulling_claim(p: &[super::lisa_pulling::PullingSummary]) -> LisaClaim {
     .e(p.get(1).map_or(String::new(), txt))
 }
 
-fn claims(a: &[TwoArmAnalysis], acq: &[(String, f64, f64)], short: [[f64; 2]; 2]) -> Vec<LisaClaim> {
+fn claims(
+    a: &[TwoArmAnalysis],
+    acq: &[(String, f64, f64)],
+    short: [[f64; 2]; 2],
+) -> Vec<LisaClaim> {
     let (m, s) = (&a[0], &a[1]);
     let (me, se) = (&a[2], &a[3]);
     let sc = &m.scan;

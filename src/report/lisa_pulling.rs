@@ -84,7 +84,9 @@ pub fn pulling_study(
         Axis::linear("Time [days]"),
         Axis::linear("Δ+ = d13 + d12 [kHz]"),
     )
-    .series(Series::line("common Doppler Δ+ (whole Doppler as error)", &days, &dp).color(Color::GREY))
+    .series(
+        Series::line("common Doppler Δ+ (whole Doppler as error)", &days, &dp).color(Color::GREY),
+    )
     .legend(Legend::Auto);
     let fig = Figure::new(
         "Steady-state pulling, 2.5 Gm Keplerian orbits (error = whole Doppler; ends: 30 d not judged)",

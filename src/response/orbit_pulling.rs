@@ -68,7 +68,10 @@ pub fn parse_orbits(text: &str, origin: &str) -> Result<OrbitSeries> {
     let mut idx = [0usize; 7];
     for (k, c) in COLUMNS.iter().enumerate() {
         idx[k] = names.iter().position(|n| n == c).ok_or_else(|| {
-            Error::input(origin, format!("header has no column `{c}` (expected {COLUMNS:?})"))
+            Error::input(
+                origin,
+                format!("header has no column `{c}` (expected {COLUMNS:?})"),
+            )
         })?;
     }
     let mut s = OrbitSeries {
@@ -83,12 +86,19 @@ pub fn parse_orbits(text: &str, origin: &str) -> Result<OrbitSeries> {
         let mut v = [0.0f64; 7];
         for (k, &j) in idx.iter().enumerate() {
             let cell = cells.get(j).copied().unwrap_or("");
-            v[k] = cell.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
-                Error::input(
-                    format!("{origin}:{}", i + 1),
-                    format!("column `{}`: expected a finite number, got `{cell}`", COLUMNS[k]),
-                )
-            })?;
+            v[k] = cell
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        format!("{origin}:{}", i + 1),
+                        format!(
+                            "column `{}`: expected a finite number, got `{cell}`",
+                            COLUMNS[k]
+                        ),
+                    )
+                })?;
         }
         s.t.push(v[0]);
         s.tau_12.push(0.5 * (v[1] + v[2]));
@@ -122,7 +132,10 @@ fn uniform_step(t: &[f64]) -> std::result::Result<f64, String> {
     }
     for (i, w) in t.windows(2).enumerate() {
         if ((w[1] - w[0]) - dt).abs() > 1e-6 * dt {
-            return Err(format!("not uniformly spaced at row {} (step {dt} s)", i + 2));
+            return Err(format!(
+                "not uniformly spaced at row {} (step {dt} s)",
+                i + 2
+            ));
         }
     }
     Ok(dt)
@@ -133,13 +146,17 @@ fn uniform_step(t: &[f64]) -> std::result::Result<f64, String> {
 /// quadratic is assumed to have no response. Output has `x`'s length.
 pub fn steady_response(y: impl Fn(Complex64) -> Complex64, dt: f64, x: &[f64]) -> Vec<f64> {
     let n = x.len();
-    if n < 4 {
+    if n < 6 {
         return vec![f64::NAN; n];
     }
     let big_t = (n - 1) as f64 * dt;
-    // Second-order one-sided end slopes.
-    let d0 = (-3.0 * x[0] + 4.0 * x[1] - x[2]) / (2.0 * dt);
-    let d1 = (3.0 * x[n - 1] - 4.0 * x[n - 2] + x[n - 3]) / (2.0 * dt);
+    // Fourth-order one-sided end slopes: their error leaves a quadratic in the extension,
+    // whose kinks do respond (a second-order stencil costs 6e-6 of a yearly line's response).
+    let slope = |v: [f64; 5]| {
+        (-25.0 * v[0] + 48.0 * v[1] - 36.0 * v[2] + 16.0 * v[3] - 3.0 * v[4]) / (12.0 * dt)
+    };
+    let d0 = slope([x[0], x[1], x[2], x[3], x[4]]);
+    let d1 = -slope([x[n - 1], x[n - 2], x[n - 3], x[n - 4], x[n - 5]]);
     let a2 = (d1 - d0) / (2.0 * big_t);
     let m = 2 * (n - 1);
     let mut e = vec![0.0; m];
@@ -217,7 +234,11 @@ fn ptp(t: &[f64], y: &[f64], lo: f64, hi: f64) -> f64 {
 }
 
 /// `y_+ Delta_+ + y_- Delta_-` for `lp` (an MDAL loop) over `orbits` with `model`.
-pub fn orbit_pulling(lp: &TwoArmLoop, orbits: &OrbitSeries, model: ErrorModel) -> Result<OrbitPulling> {
+pub fn orbit_pulling(
+    lp: &TwoArmLoop,
+    orbits: &OrbitSeries,
+    model: ErrorModel,
+) -> Result<OrbitPulling> {
     let dt = uniform_step(&orbits.t).map_err(|m| Error::input("orbit series", m))?;
     let yp = |s: Complex64| pulling_responses(lp, s).map_or(Complex64::new(f64::NAN, 0.0), |p| p.0);
     let ym = |s: Complex64| pulling_responses(lp, s).map_or(Complex64::new(f64::NAN, 0.0), |p| p.1);
@@ -242,7 +263,11 @@ pub fn orbit_pulling(lp: &TwoArmLoop, orbits: &OrbitSeries, model: ErrorModel) -
         .collect();
     let common = steady_response(yp, dt, &dp);
     let differential = steady_response(ym, dt, &dm);
-    let total: Vec<f64> = common.iter().zip(&differential).map(|(a, b)| a + b).collect();
+    let total: Vec<f64> = common
+        .iter()
+        .zip(&differential)
+        .map(|(a, b)| a + b)
+        .collect();
     let (lo, hi) = (orbits.t[0] + TRIM_S, orbits.t[orbits.t.len() - 1] - TRIM_S);
     Ok(OrbitPulling {
         model,

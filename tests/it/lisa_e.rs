@@ -73,7 +73,10 @@ fn our_e_makes_the_mdal_loop_stable_by_two_counts() {
     assert!(a.scan.stable && a.scan.encirclements == 0, "{}", a.text());
     let worst = a.scan.worst[0];
     assert!(worst.phase_margin_deg > 30.0, "{worst:?}");
-    assert!(a.requirements.iter().any(|v| v.name == "min_phase_margin_deg" && v.pass));
+    assert!(a
+        .requirements
+        .iter()
+        .any(|v| v.name == "min_phase_margin_deg" && v.pass));
     // The argument principle around the first and third nulls, 1/(2 dtau) and 3/(2 dtau),
     // where E = 1 has its lowest margins and its growing pole (5.6e-6 + 36.64i rad/s).
     let re = [1e-7, 2.0];
@@ -87,6 +90,9 @@ fn our_e_makes_the_mdal_loop_stable_by_two_counts() {
     // The same count finds E = 1's pole (so it can fail).
     let one = sys("lisa-mdal").two_arm_loop().unwrap();
     let z = zeros_in(&one, re, bands[1]);
-    eprintln!("E = 1: zeros of 1+L in Re {re:?} x {:?} Hz: {z:.3}", bands[1]);
+    eprintln!(
+        "E = 1: zeros of 1+L in Re {re:?} x {:?} Hz: {z:.3}",
+        bands[1]
+    );
     assert!(z.round() >= 1.0 && (z - z.round()).abs() < 0.01, "{z}");
 }

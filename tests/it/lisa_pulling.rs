@@ -23,7 +23,9 @@ fn lp(name: &str) -> TwoArmLoop {
 /// give `s^4 / (p1^3 p2) * g2`, S3 and S4 are unity at DC, S5(0) = sum g5k/p5k.
 fn c_hand() -> f64 {
     let w = |f: f64| 2.0 * PI * f;
-    let g5 = [1.3e-3, 3.7e-3, 4.2e-3, 16e-3, 30e-3, 69e-3, 0.11, 0.33, 0.70];
+    let g5 = [
+        1.3e-3, 3.7e-3, 4.2e-3, 16e-3, 30e-3, 69e-3, 0.11, 0.33, 0.70,
+    ];
     let s5: f64 = g5
         .iter()
         .enumerate()
@@ -76,7 +78,9 @@ fn mdal_steady_state_of_a_cubic_is_minus_c_beta_over_tbar() {
     let dt = 21600.0;
     let n = 2922;
     let beta = 1e-18;
-    let x: Vec<f64> = (0..n).map(|i| beta * (i as f64 * dt).powi(3) / 6.0).collect();
+    let x: Vec<f64> = (0..n)
+        .map(|i| beta * (i as f64 * dt).powi(3) / 6.0)
+        .collect();
     let y = steady_response(yp, dt, &x);
     let expect = -c_hand() * beta / tbar;
     let mid = y[n / 2];
@@ -84,7 +88,11 @@ fn mdal_steady_state_of_a_cubic_is_minus_c_beta_over_tbar() {
     // The ends ring down within TRIM_S: 1 % of the value over the trimmed span.
     let k = (TRIM_S / dt).ceil() as usize;
     for (i, v) in y.iter().enumerate().take(n - k).skip(k) {
-        assert!((v / expect - 1.0).abs() < 1e-2, "at {} d: {v} vs {expect}", i as f64 * dt / 86400.0);
+        assert!(
+            (v / expect - 1.0).abs() < 1e-2,
+            "at {} d: {v} vs {expect}",
+            i as f64 * dt / 86400.0
+        );
     }
 }
 
@@ -111,7 +119,11 @@ fn mdal_steady_state_of_a_cosine_is_y_at_its_frequency_and_ignores_a_quadratic()
         let e = a * h.norm() * (2.0 * PI * f0 * t + h.arg()).cos();
         worst = worst.max((v - e).abs());
     }
-    assert!(worst < 1e-6 * a * h.norm(), "worst {worst}, amplitude {}", a * h.norm());
+    assert!(
+        worst < 1e-6 * a * h.norm(),
+        "worst {worst}, amplitude {}",
+        a * h.norm()
+    );
 }
 
 #[test]
@@ -128,24 +140,51 @@ fn shipped_orbit_pulling_follows_the_low_frequency_law_and_is_common_dominated()
     // Linear in the error fraction.
     let q = orbit_pulling(&l, &o, ErrorModel { fraction: 0.01 }).unwrap();
     assert!((q.peak_to_peak_hz / p.peak_to_peak_hz - 0.01).abs() < 1e-9);
-    // The time-domain law: common pulling ~ -(c/tbar) d^3 Delta_+/dt^3 (a central third
-    // difference over 10-day steps), compared as RMS over the trimmed span.
+    // The time-domain law: at these sub-uHz frequencies Y_+ = -(c/tbar) s^3 / (1 + s/p1)^3 to
+    // about 1 % (the three S1 poles at p1 = 2 pi 0.8 uHz are the only roots near; S3's leads
+    // shift the phase by ~0.01 rad at a 122-day period). Computed in time: a central third
+    // difference of Delta_+ over 1-day steps, then three first-order low passes (trapezoid
+    // recursion), against the FFT's steady state, as RMS over the trimmed span.
     let tbar = l.arms().tbar();
-    let dp: Vec<f64> = (0..o.t.len()).map(|i| o.doppler_13[i] + o.doppler_12[i]).collect();
+    let dp: Vec<f64> = (0..o.t.len())
+        .map(|i| o.doppler_13[i] + o.doppler_12[i])
+        .collect();
     let dt = o.t[1] - o.t[0];
-    let m = (10.0 * 86400.0 / dt).round() as usize;
+    let m = (86400.0 / dt).round() as usize;
     let h = m as f64 * dt;
+    let n = o.t.len();
+    let mut law: Vec<f64> = (2 * m..n - 2 * m)
+        .map(|i| {
+            let d3 = (dp[i + 2 * m] - 2.0 * dp[i + m] + 2.0 * dp[i - m] - dp[i - 2 * m])
+                / (2.0 * h * h * h);
+            -c_hand() / tbar * d3
+        })
+        .collect();
+    let tau = 1.0 / (2.0 * PI * 0.8e-6);
+    for _ in 0..3 {
+        let mut y = law[0];
+        let mut u0 = law[0];
+        for v in law.iter_mut() {
+            let u1 = *v;
+            y = ((2.0 * tau - dt) * y + dt * (u0 + u1)) / (2.0 * tau + dt);
+            u0 = u1;
+            *v = y;
+        }
+    }
     let k0 = (TRIM_S / dt).ceil() as usize;
     let (mut se, mut sy) = (0.0, 0.0);
-    for i in k0.max(2 * m)..(o.t.len() - k0.max(2 * m)) {
-        let d3 = (dp[i + 2 * m] - 2.0 * dp[i + m] + 2.0 * dp[i - m] - dp[i - 2 * m]) / (2.0 * h * h * h);
-        let law = -c_hand() / tbar * d3;
-        se += (p.common[i] - law).powi(2);
-        sy += law.powi(2);
+    for (j, v) in law.iter().enumerate() {
+        let i = j + 2 * m;
+        // The recursion's start-up and the FFT's end effects are both trimmed.
+        if i < 2 * k0 || i + k0 >= n {
+            continue;
+        }
+        se += (p.common[i] - v).powi(2);
+        sy += v.powi(2);
     }
     let rel = (se / sy).sqrt();
-    eprintln!("orbit pulling vs -(c/tbar) Delta+''': relative RMS difference {rel:.3}");
-    assert!(rel < 0.15, "{rel}");
+    eprintln!("orbit pulling vs the time-domain law: relative RMS difference {rel:.4}");
+    assert!(rel < 0.05, "{rel}");
 }
 
 #[test]
@@ -154,14 +193,25 @@ fn bad_orbit_files_name_the_column_and_line() {
     let row = |t: f64| format!("{t},8.3,8.3,8.3,8.3,1.0,2.0\n");
     let good: String = (0..20).map(|i| row(i as f64 * 10.0)).collect();
     assert!(parse_orbits(&format!("{hdr}{good}"), "o.csv").is_ok());
-    let e = parse_orbits("time_s,ltt_12_s\n0,1\n", "o.csv").unwrap_err().to_string();
+    let e = parse_orbits("time_s,ltt_12_s\n0,1\n", "o.csv")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("o.csv") && e.contains("ltt_21_s"), "{e}");
     let bad = good.replacen("8.3,1.0", "8.3,nan", 1);
-    let e = parse_orbits(&format!("{hdr}{bad}"), "o.csv").unwrap_err().to_string();
-    assert!(e.contains("o.csv:3") && e.contains("doppler_round_trip_12_hz"), "{e}");
+    let e = parse_orbits(&format!("{hdr}{bad}"), "o.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("o.csv:3") && e.contains("doppler_round_trip_12_hz"),
+        "{e}"
+    );
     let uneven = good.replacen("30,", "31,", 1);
-    let e = parse_orbits(&format!("{hdr}{uneven}"), "o.csv").unwrap_err().to_string();
+    let e = parse_orbits(&format!("{hdr}{uneven}"), "o.csv")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("time_s") && e.contains("uniformly"), "{e}");
-    let e = parse_orbits(&format!("{hdr}{}", row(0.0)), "o.csv").unwrap_err().to_string();
+    let e = parse_orbits(&format!("{hdr}{}", row(0.0)), "o.csv")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("at least 16"), "{e}");
 }
