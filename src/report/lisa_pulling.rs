@@ -3,7 +3,9 @@
 //! presets, and its figure.
 
 use crate::plot::{Axis, Color, Figure, Legend, Panel, Series};
-use crate::response::orbit_pulling::{orbit_pulling, shipped_orbits, ErrorModel, OrbitPulling};
+use crate::response::orbit_pulling::{
+    orbit_pulling, shipped_orbits, ErrorModel, OrbitPulling, OrbitSeries,
+};
 use crate::system::System;
 use crate::Result;
 use serde::Serialize;
@@ -39,7 +41,6 @@ pub fn pulling_study(
     files: &mut Vec<PathBuf>,
 ) -> Result<Vec<PullingSummary>> {
     let orbits = shipped_orbits()?;
-    let days: Vec<f64> = orbits.t.iter().map(|t| t / 86400.0).collect();
     let mut res = Vec::new();
     let mut runs: Vec<(String, OrbitPulling)> = Vec::new();
     for s in systems {
@@ -69,12 +70,23 @@ pub fn pulling_study(
         });
         runs.push((s.name().to_string(), p));
     }
+    let fig = pulling_figure(&orbits, &runs);
+    files.extend(fig.save(out, "fig_pulling_orbit")?);
+    Ok(res)
+}
+
+/// The pulling figure: each design's `y_+ Delta_+ + y_- Delta_-` over time (later ones dashed:
+/// E acts above 0.1 Hz, so they lie on the first), and the common Doppler error below.
+pub fn pulling_figure(orbits: &OrbitSeries, runs: &[(String, OrbitPulling)]) -> Figure {
+    let days: Vec<f64> = orbits.t.iter().map(|t| t / 86400.0).collect();
     let colors = [Color::BLUE, Color::VERMILLION, Color::GREEN];
-    let mut top = Panel::new(Axis::linear("Time [days]"), Axis::linear("Pulling [kHz]"));
+    let mut top = Panel::new(
+        Axis::linear("Time [days]"),
+        Axis::linear("y+ Δ+ + y- Δ- [kHz]"),
+    );
     for (i, ((name, p), c)) in runs.iter().zip(colors).enumerate() {
         let k: Vec<f64> = p.total.iter().map(|v| v / 1e3).collect();
-        // Later designs dashed: E acts above 0.1 Hz, so their curves lie on the first.
-        let line = Series::line(format!("{name}: y+ Δ+ + y- Δ-"), &days, &k).color(c);
+        let line = Series::line(name.as_str(), &days, &k).color(c);
         top = top.series(if i == 0 { line } else { line.dashed() });
     }
     let dp: Vec<f64> = (0..orbits.t.len())
@@ -84,15 +96,10 @@ pub fn pulling_study(
         Axis::linear("Time [days]"),
         Axis::linear("Δ+ = d13 + d12 [kHz]"),
     )
-    .series(
-        Series::line("common Doppler Δ+ (whole Doppler as error)", &days, &dp).color(Color::GREY),
-    )
-    .legend(Legend::Auto);
-    let fig = Figure::new(
-        "Steady-state pulling, 2.5 Gm Keplerian orbits (error = whole Doppler; ends: 30 d not judged)",
-    )
-    .panel(top.legend(Legend::Auto))
-    .panel(bottom);
-    files.extend(fig.save(out, "fig_pulling_orbit")?);
-    Ok(res)
+    .series(Series::line("common Doppler error Δ+", &days, &dp).color(Color::GREY))
+    .legend(Legend::Hidden);
+    Figure::new("Steady-state pulling on the 2.5 Gm Keplerian orbits (error = whole Doppler)")
+        .size(1100, 700)
+        .panel(top.legend(Legend::Outside))
+        .panel(bottom)
 }

@@ -215,3 +215,29 @@ fn bad_orbit_files_name_the_column_and_line() {
         .to_string();
     assert!(e.contains("at least 16"), "{e}");
 }
+
+#[test]
+fn lisa_figures_pass_the_plot_check() {
+    let o = shipped_orbits().unwrap();
+    let l = lp("lisa-mdal-2.5gm");
+    let p = orbit_pulling(&l, &o, ErrorModel { fraction: 1.0 }).unwrap();
+    let runs = [
+        ("lisa-mdal-2.5gm".to_string(), p.clone()),
+        ("lisa-mdal-e-2.5gm".to_string(), p),
+    ];
+    let fig = armlock::report::lisa_pulling::pulling_figure(&o, &runs);
+    let pr = fig.check().unwrap();
+    assert!(pr.is_empty(), "pulling figure: {pr:?}");
+    let s = System::from_design(&Design::load("lisa-mdal-e").unwrap()).unwrap();
+    let figs = armlock::response::lisa_figures::two_arm_figures(
+        &s.two_arm_loop().unwrap(),
+        &s.design.requirements,
+        s.name(),
+    )
+    .unwrap();
+    assert_eq!(figs.len(), 2);
+    for (stem, f) in figs {
+        let pr = f.check().unwrap();
+        assert!(pr.is_empty(), "{stem}: {pr:?}");
+    }
+}
