@@ -89,7 +89,7 @@ pub fn two_arm_figures(
             loop_figure(
                 lp,
                 req,
-                &format!("{name}: |L| and |1/(1+L)| (log grid; nulls sampled, see summary.json)"),
+                &format!("{name}: |L| and |1/(1+L)| (nulls sampled)"),
             ),
         ),
         (
