@@ -24,6 +24,8 @@ mod fuzz_asd;
 mod hardening;
 mod lisa;
 mod lisa_core;
+mod lisa_e;
+mod lisa_pulling;
 mod lisa_sim;
 mod noise_registry;
 mod noise_sources;
