@@ -1,6 +1,7 @@
 //! LISA time-domain benchmarks (divan). Run with `cargo bench --bench lisa_sim`.
 //! The budget of the two-arm model is >= 10 M samples/s on one core; these measure its arm
-//! delays alone (two order-31 Lagrange reads per sample over a 16.7 s ring at 100 kHz).
+//! delays alone (two order-31 Lagrange reads per sample over a 16.7 s ring at 100 kHz) and
+//! the whole model (`lisa_mdal_two_arm_model`).
 
 use armlock::filter::{Lagrange, LagrangeDelay};
 use divan::counter::ItemsCount;
@@ -57,4 +58,31 @@ fn two_arms_varying_delay(b: Bencher) {
         }
         acc
     });
+}
+
+/// A sink keeping a running sum of the laser (so the frames are not optimised away).
+struct Sum(f64);
+impl armlock::sim::sink::FrameSink for Sum {
+    #[inline]
+    fn push(&mut self, f: &armlock::sim::sink::Frame) -> armlock::Result<()> {
+        self.0 += f[0];
+        Ok(())
+    }
+}
+
+/// The whole two-arm model of lisa-mdal at 100 kHz, every source on, locked: 10 s
+/// (1e6 samples) per iteration (the state's 2 x 33 MB delay lines are made in the timing).
+#[divan::bench(sample_count = 5)]
+fn lisa_mdal_two_arm_model(b: Bencher) {
+    use armlock::design::Design;
+    use armlock::sim::{sink::Control, Model, SimConfig, Simulation};
+    let d = Design::preset("lisa-mdal").expect("preset");
+    let cfg = SimConfig::from_design(&d, Model::Hifi, 10.0, 1).expect("config");
+    let sim = Simulation::new(&cfg).expect("sim");
+    b.counter(ItemsCount::new(cfg.samples() as usize))
+        .bench_local(|| {
+            let mut s = Sum(0.0);
+            sim.run(1, &mut s, Control::default()).expect("run");
+            black_box(s.0)
+        });
 }

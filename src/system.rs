@@ -190,7 +190,7 @@ impl System {
     /// The model's sample rate (Hz) from the design's simulation settings.
     pub fn sample_rate_hz(&self, model: Model) -> f64 {
         match model {
-            Model::Hifi => self.sim.hifi_rate_hz,
+            Model::Hifi | Model::TwoArm => self.sim.hifi_rate_hz,
             Model::Econ => self.sim.econ_rate_hz,
         }
     }
@@ -224,6 +224,7 @@ impl System {
         match model {
             Model::Hifi => Some(self.delayed_loop()),
             Model::Econ => self.econ_loop(),
+            Model::TwoArm => None,
         }
     }
 
@@ -242,7 +243,7 @@ impl System {
     /// unstable (`None` if stable). An error if the verdict cannot be computed or the design
     /// has no loop for `model`.
     pub fn stability_warning(&self, model: Model) -> Result<Option<String>> {
-        if model == Model::Hifi && self.needs_scan() {
+        if model == Model::TwoArm || (model == Model::Hifi && self.needs_scan()) {
             let r = crate::response::scan::scan(
                 &self.two_arm_loop()?,
                 &crate::response::scan::ScanSettings::default(),
@@ -258,18 +259,24 @@ impl System {
 
     /// The simulation of `model` for `duration_s` seconds with noise seed `seed`: the
     /// controllers, arm, actuator, noise levels and switches, rate, lock time and guard of
-    /// this system; no Doppler (set [`SimConfig::doppler`]). An error for the economized model
-    /// of a design without an economized controller.
+    /// this system; no single-arm Doppler (set [`SimConfig::doppler`]). A design with two arms
+    /// or a `[sensor]` section runs the two-arm model ([`Model::TwoArm`], whatever `model`
+    /// says, unless it is econ), with its sensor, arms, loop delays and `[doppler]` per arm;
+    /// `Model::TwoArm` on a one-arm design runs the single sensor on both halves of its arm.
+    /// An error for the economized model of a design without an economized controller, or for
+    /// a two-arm design's econ model.
     pub fn sim_config(&self, model: Model, duration_s: f64, seed: u64) -> Result<SimConfig> {
-        if self.arms.len() == 2 || self.design.sensor.is_some() {
+        let two_arm_design = self.arms.len() == 2 || self.design.sensor.is_some();
+        if two_arm_design && model == Model::Econ {
             return Err(Error::input(
                 format!("{}: sensor", self.design.origin),
-                "the econ and hifi models simulate one arm with its single-arm sensor; this \
-                 design has two arms or a [sensor] section (the two-arm model is not here yet)",
+                "the econ model simulates one arm with its single-arm sensor; this design has \
+                 two arms or a [sensor] section: use the two-arm model (--model two-arm)",
             ));
         }
+        let model = if two_arm_design { Model::TwoArm } else { model };
         let controller = match model {
-            Model::Hifi => self.controller.clone(),
+            Model::Hifi | Model::TwoArm => self.controller.clone(),
             Model::Econ => self
                 .economized_controller
                 .clone()
@@ -299,6 +306,18 @@ impl System {
             actuator: self.actuator.clone(),
             arm: arm.economized.clone(),
             tau_s: arm.round_trip_s,
+            two_arm: match model {
+                Model::TwoArm => Some(crate::sim::two_arm::TwoArmSpec {
+                    sensor: self.sensor.clone(),
+                    arms: self.sensor_arms,
+                    loop_delay_s: self.loop_delay_s,
+                    doppler: crate::sim::two_arm::arm_doppler(
+                        self.design.arm_doppler.as_ref(),
+                        &self.design.origin,
+                    )?,
+                }),
+                _ => None,
+            },
         })
     }
 }

@@ -25,6 +25,8 @@ pub enum ModelArg {
     Hifi,
     /// Economized: one round-trip arm model, 4 kHz.
     Econ,
+    /// LISA two-arm model (a two-arm design runs it with `hifi` too).
+    TwoArm,
 }
 
 /// A seed list (`--seeds`).
@@ -157,6 +159,7 @@ fn request(args: &Args) -> SimulateRequest {
         model: match args.model {
             ModelArg::Hifi => Model::Hifi,
             ModelArg::Econ => Model::Econ,
+            ModelArg::TwoArm => Model::TwoArm,
         },
         duration_s: args.duration,
         seeds: match &args.seeds {

@@ -15,6 +15,11 @@
 //! actuator_s = 5e-6
 //! phasemeter_s = 2e-6
 //! transponder_s = 5.305e-6
+//! [doppler]                # optional, two arms: round-trip Doppler per arm (Hz), default 0
+//! poly_13_hz = [15e6, 0.1] # c0 + c1 t + c2 t^2 + c3 t^3 (t in s from the run's start)
+//! poly_12_hz = [-14e6]     # (a constant is one coefficient)
+//! # or: csv = "orbit.csv"  # a time_s column then named columns (uniform time steps)
+//! # column_13 = "doppler_round_trip_13_hz", column_12 = "doppler_round_trip_12_hz"
 //! ```
 //! A design without `[[arms]]` has one arm of round trip `link.tau_s` (GRACE-FO); without
 //! `[sensor]` the sensor is the single arm.
@@ -64,6 +69,35 @@ impl Delays {
     pub fn total(&self) -> f64 {
         self.actuator_s + self.phasemeter_s + self.transponder_s
     }
+}
+
+/// The round-trip Doppler of each arm (arm 13, arm 12) as the master's beat notes see it
+/// (`[doppler]`, two-arm designs; the two-arm time-domain model reads it).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ArmDopplerSpec {
+    /// Polynomials in time (Hz, Hz/s, ...), lowest order first.
+    Poly([Vec<f64>; 2]),
+    /// A CSV file: a `time_s` column (uniform steps) and the two named columns.
+    Csv {
+        /// The file as written (relative to the working directory).
+        path: String,
+        /// Column names of arm 13 and arm 12.
+        columns: [String; 2],
+    },
+}
+
+/// The most polynomial coefficients per arm (cubic).
+pub const MAX_DOPPLER_COEFFS: usize = 4;
+
+/// `[doppler]` as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDoppler {
+    pub(super) poly_13_hz: Option<Vec<f64>>,
+    pub(super) poly_12_hz: Option<Vec<f64>>,
+    pub(super) csv: Option<String>,
+    pub(super) column_13: Option<String>,
+    pub(super) column_12: Option<String>,
 }
 
 /// An arm as written.
@@ -221,6 +255,60 @@ impl Validator<'_> {
             crossover_d: filter("crossover_d", rs.crossover_d, takes_x)?,
             kind,
         })
+    }
+
+    /// The `[doppler]` section: two arms, either polynomials (each coefficient finite, at
+    /// most [`MAX_DOPPLER_COEFFS`]) or a CSV file with its column names, not both.
+    pub(super) fn arm_doppler(
+        &self,
+        raw: Option<RawDoppler>,
+        arms: &[ArmSpec],
+    ) -> Result<Option<ArmDopplerSpec>> {
+        let Some(r) = raw else { return Ok(None) };
+        if arms.len() != 2 {
+            return Err(self.err(
+                "doppler",
+                "[doppler] gives the Doppler of two arms; this design has one (add two [[arms]])",
+            ));
+        }
+        let poly = r.poly_13_hz.is_some() || r.poly_12_hz.is_some();
+        if let Some(path) = r.csv {
+            if poly {
+                return Err(self.err(
+                    "doppler.csv",
+                    "give either `csv` or `poly_13_hz`/`poly_12_hz`, not both",
+                ));
+            }
+            let col = |c: Option<String>, d: &str| c.unwrap_or_else(|| d.to_string());
+            return Ok(Some(ArmDopplerSpec::Csv {
+                path,
+                columns: [
+                    col(r.column_13, "doppler_round_trip_13_hz"),
+                    col(r.column_12, "doppler_round_trip_12_hz"),
+                ],
+            }));
+        }
+        if r.column_13.is_some() || r.column_12.is_some() {
+            return Err(self.err("doppler.column_13", "column names need `csv = \"FILE\"`"));
+        }
+        let mut out = [Vec::new(), Vec::new()];
+        for (i, (k, c)) in [("poly_13_hz", r.poly_13_hz), ("poly_12_hz", r.poly_12_hz)]
+            .into_iter()
+            .enumerate()
+        {
+            let c = c.unwrap_or_default();
+            if c.len() > MAX_DOPPLER_COEFFS || c.iter().any(|x| !x.is_finite()) {
+                return Err(self.err(
+                    &format!("doppler.{k}"),
+                    format!(
+                        "expected at most {MAX_DOPPLER_COEFFS} finite coefficients (Hz, Hz/s, \
+                         ...), found {c:?}"
+                    ),
+                ));
+            }
+            out[i] = c;
+        }
+        Ok(Some(ArmDopplerSpec::Poly(out)))
     }
 
     /// Each delay finite and `>= 0`, at most a second (a unit error above that).

@@ -38,7 +38,7 @@ mod schema;
 pub use expr::{
     is_valid_name, Expr, ParseError, MAX_DEPTH, MAX_EXPANDED_ORDER, MAX_EXPANDED_STAGES, MAX_POWER,
 };
-pub use lisa::{ArmSpec, Delays, SensorSpec};
+pub use lisa::{ArmDopplerSpec, ArmSpec, Delays, SensorSpec};
 pub use overrides::{parse_assignment, Override};
 pub use schema::{MAX_Q, MAX_ROOT_HZ, MIN_Q};
 
@@ -403,6 +403,8 @@ pub struct Design {
     pub sensor: Option<SensorSpec>,
     /// Pure loop delays (`[delays]`, default 0).
     pub delays: Delays,
+    /// The `[doppler]` per arm (two-arm time-domain model; `None`: zero).
+    pub arm_doppler: Option<ArmDopplerSpec>,
     /// The `[requirements]` the analysis judges (default none).
     pub requirements: crate::requirements::Requirements,
     /// The repeater's controller.

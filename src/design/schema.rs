@@ -29,6 +29,7 @@ struct RawDesign {
     #[serde(default)]
     delays: Delays,
     requirements: Option<crate::requirements::Requirements>,
+    doppler: Option<super::lisa::RawDoppler>,
     #[serde(default)]
     repeater: Repeater,
     #[serde(default)]
@@ -244,6 +245,7 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
         None => None,
     };
     v.delays(&raw.delays)?;
+    let arm_doppler = v.arm_doppler(raw.doppler, &arms)?;
     let requirements = raw.requirements.unwrap_or_default();
     requirements.validate(origin)?;
 
@@ -273,6 +275,7 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Design> {
         arms,
         sensor,
         delays: raw.delays,
+        arm_doppler,
         requirements,
         repeater: raw.repeater,
         actuator: raw.actuator,

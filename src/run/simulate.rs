@@ -150,7 +150,7 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
     let (design, system) = resolve_design(&req.design, &req.overrides)?;
     let model = req.model;
     let duration = req.duration_s.unwrap_or(match model {
-        Model::Hifi => 10.0,
+        Model::Hifi | Model::TwoArm => 10.0,
         Model::Econ => 10_000.0,
     });
     let first_seed = req.seeds.list().first().copied().unwrap_or(0);
@@ -160,6 +160,8 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
         }
     }
     let mut cfg = system.sim_config(model, duration, first_seed)?;
+    // A two-arm design runs the two-arm model whatever `model` said (System::sim_config).
+    let model = cfg.model;
     let mut options = Vec::new();
     if req.no_laser_noise {
         cfg.sources.master_laser = false;
@@ -188,10 +190,29 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
             format!("expected a time >= 0 s, got {}", req.doppler_start_s),
         ));
     }
-    let (doppler_source, start_s) = match req.doppler.load()? {
+    let two_arm_doppler = match (&req.doppler, model) {
+        (super::DopplerSource::File(_) | super::DopplerSource::Series(_), Model::TwoArm) => {
+            return Err(Error::input(
+                "--doppler",
+                "the two-arm model takes each arm's Doppler from the design's [doppler] section \
+                 (docs/lisa-sim.md), not from one ranging series",
+            ))
+        }
+        (_, Model::TwoArm) => Some(if system.design.arm_doppler.is_some() {
+            "design [doppler]"
+        } else {
+            "none"
+        }),
+        _ => None,
+    };
+    let loaded = match two_arm_doppler {
+        Some(_) => None,
+        None => req.doppler.load()?,
+    };
+    let (doppler_source, start_s) = match loaded {
         None => {
             cfg.doppler = DopplerInput::ZERO;
-            ("none".to_string(), 0.0)
+            (two_arm_doppler.unwrap_or("none").to_string(), 0.0)
         }
         Some(series) => {
             let source = series.source.clone();

@@ -127,6 +127,9 @@ pub struct SimConfig {
     pub arm: Lti,
     /// Round-trip light time (s); hifi delays each way by `tau_s / 2` (whole samples).
     pub tau_s: f64,
+    /// The two-arm model's sensor, arms, loop delay and per-arm Doppler (`None` for the
+    /// single-arm models; [`Model::TwoArm`] needs it).
+    pub two_arm: Option<super::two_arm::TwoArmSpec>,
 }
 
 /// The most samples a run may have (duration x rate): 1e11 samples is 11.6 days of the
@@ -145,7 +148,7 @@ impl SimConfig {
             model,
             design_name: String::new(),
             fs: match model {
-                Model::Hifi => sim.hifi_rate_hz,
+                Model::Hifi | Model::TwoArm => sim.hifi_rate_hz,
                 Model::Econ => sim.econ_rate_hz,
             },
             duration_s: 10.0,
@@ -161,6 +164,7 @@ impl SimConfig {
             actuator: crate::system::actuator(Actuator::default().pole_hz),
             arm: crate::system::economized_arm(&link.economized, link.tau_s),
             tau_s: link.tau_s,
+            two_arm: None,
         }
     }
 
@@ -276,6 +280,18 @@ impl SimConfig {
         }
         if self.model == Model::Hifi {
             self.delay_samples()?;
+        }
+        if self.model == Model::TwoArm {
+            match &self.two_arm {
+                Some(t) => t.validate(self.fs, self.duration_s)?,
+                None => {
+                    return bad(
+                        "two_arm",
+                        "the two-arm model needs its sensor, arms and delays (SimConfig::two_arm)"
+                            .into(),
+                    )
+                }
+            }
         }
         Ok(())
     }

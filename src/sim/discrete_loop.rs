@@ -13,6 +13,7 @@
 use super::config::{Model, SimConfig};
 use super::econ::Econ;
 use super::hifi::Hifi;
+use super::two_arm::TwoArm;
 use super::Simulation;
 use crate::Result;
 use num_complex::Complex64;
@@ -23,6 +24,7 @@ use std::f64::consts::PI;
 pub enum DiscreteLoop<'a> {
     Hifi(&'a Hifi),
     Econ(&'a Econ),
+    TwoArm(&'a TwoArm),
 }
 
 impl DiscreteLoop<'_> {
@@ -37,6 +39,7 @@ impl DiscreteLoop<'_> {
                     * (1.0 - z2t * self.repeater_tracking(f))
             }
             DiscreteLoop::Econ(e) => e.gm.sys.response_hz(f) * e.arm.sys.response_hz(f),
+            DiscreteLoop::TwoArm(t) => t.open_loop(f),
         }
     }
 
@@ -45,7 +48,10 @@ impl DiscreteLoop<'_> {
         1.0 / (1.0 + self.open_loop(f))
     }
 
-    /// How each input reaches the locked master laser frequency (for the noise budget).
+    /// How each input reaches the locked master laser frequency (for the noise budget). For
+    /// the two-arm model `master_shot` and `repeater_shot` are the sensing noise of arm 13
+    /// and arm 12 (a master phasemeter's; a far one's enters with the opposite sign) and
+    /// `doppler_one_way` arm 13's round-trip Doppler.
     pub fn paths(&self, f: f64) -> Paths {
         let l = self.open_loop(f);
         let cl = 1.0 / (1.0 + l);
@@ -75,6 +81,19 @@ impl DiscreteLoop<'_> {
                     doppler_one_way: 2.0 * g,
                 }
             }
+            DiscreteLoop::TwoArm(t) => {
+                // nu (1 + L) = nf - G Z_D (a n_13 + b n_12), n_1j the sensing noise of arm
+                // 1j (master phasemeter minus far one) or minus its Doppler error.
+                let (g, [a, b], zd) = t.parts(f);
+                let gz = g * zd * cl;
+                Paths {
+                    master_laser: cl,
+                    repeater_laser: Complex64::new(0.0, 0.0),
+                    master_shot: -gz * a,
+                    repeater_shot: -gz * b,
+                    doppler_one_way: gz * a,
+                }
+            }
         }
     }
 
@@ -82,7 +101,7 @@ impl DiscreteLoop<'_> {
     pub fn repeater_open_loop(&self, f: f64) -> Complex64 {
         match self {
             DiscreteLoop::Hifi(h) => h.act.sys.response_hz(f) * h.gr.sys.response_hz(f),
-            DiscreteLoop::Econ(_) => Complex64::new(0.0, 0.0),
+            DiscreteLoop::Econ(_) | DiscreteLoop::TwoArm(_) => Complex64::new(0.0, 0.0),
         }
     }
 
@@ -94,7 +113,7 @@ impl DiscreteLoop<'_> {
                 let l = self.repeater_open_loop(f);
                 l / (1.0 + l)
             }
-            DiscreteLoop::Econ(_) => Complex64::new(1.0, 0.0),
+            DiscreteLoop::Econ(_) | DiscreteLoop::TwoArm(_) => Complex64::new(1.0, 0.0),
         }
     }
 
@@ -158,5 +177,16 @@ pub fn continuous_open_loop(cfg: &SimConfig, f: f64) -> Complex64 {
             cfg.controller.eval_hz(f) * a * (1.0 - delay * r)
         }
         Model::Econ => cfg.controller.eval_hz(f) * cfg.arm.eval_hz(f),
+        Model::TwoArm => match &cfg.two_arm {
+            Some(t) => crate::sensor::TwoArmLoop::new(
+                cfg.controller.clone(),
+                t.sensor.clone(),
+                t.arms,
+                t.loop_delay_s,
+            )
+            .map(|lp| lp.open_loop(f))
+            .unwrap_or(Complex64::new(f64::NAN, f64::NAN)),
+            None => Complex64::new(f64::NAN, f64::NAN),
+        },
     }
 }

@@ -3,7 +3,7 @@
 //! - [`config`]: what a run needs ([`SimConfig`], [`Model`], [`Sources`], [`DopplerInput`]);
 //! - [`SimModel`]: what a model is (its channel set and per-sample step), and [`MODELS`],
 //!   the registry of the models a [`Simulation`] can run;
-//! - [`hifi`] / [`econ`]: the two GRACE-FO models' sample loops;
+//! - [`hifi`] / [`econ`]: the two GRACE-FO models' sample loops; [`two_arm`]: LISA's;
 //! - [`discrete_loop`]: the discrete-time loop responses the simulation realises;
 //! - [`sink`]: what a model hands each sample to (channels, frames, run control);
 //! - [`output`]: streaming decimation, `.npz`/CSV writers, manifests, ensembles.
@@ -38,6 +38,8 @@ pub mod econ;
 pub mod hifi;
 pub mod output;
 pub mod sink;
+pub mod two_arm;
+mod two_arm_input;
 #[cfg(test)]
 mod width_tests;
 
@@ -147,6 +149,8 @@ macro_rules! registry {
 registry! {
     Hifi => hifi::Hifi, "hifi", "master and repeater, two-way link with whole-sample delays";
     Econ => econ::Econ, "econ", "one round-trip arm model, no repeater, no actuator";
+    TwoArm => two_arm::TwoArm, "two-arm",
+        "LISA: master, two transponders, two arms (Lagrange delays), sensor from both beats";
 }
 
 /// The registered model called `name`, if any.
@@ -189,6 +193,7 @@ impl Simulation {
         match &self.loops {
             Loops::Hifi(h) => DiscreteLoop::Hifi(h),
             Loops::Econ(e) => DiscreteLoop::Econ(e),
+            Loops::TwoArm(t) => DiscreteLoop::TwoArm(t),
         }
     }
 

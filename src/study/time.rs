@@ -95,7 +95,7 @@ impl TimeMetrics {
 /// Runs `design` per `t` and measures it.
 pub fn time_metrics(design: &Design, t: &TimeSettings) -> TimeMetrics {
     let fs = match t.model() {
-        Model::Hifi => design.sim.hifi_rate_hz,
+        Model::Hifi | Model::TwoArm => design.sim.hifi_rate_hz,
         Model::Econ => design.sim.econ_rate_hz,
     };
     // Enough rate for the band (the decimator's passband is 0.4 of its output rate).

@@ -236,12 +236,15 @@ fn bad_two_arm_input_names_the_key() {
 
 #[test]
 fn two_arm_designs_are_refused_by_the_single_arm_models() {
+    // The econ model is refused; hifi runs the two-arm model (issue 11 item 6).
     let s = sys("lisa-mdal");
     let e = s
-        .sim_config(armlock::sim::Model::Hifi, 1.0, 1)
+        .sim_config(armlock::sim::Model::Econ, 1.0, 1)
         .unwrap_err()
         .to_string();
     assert!(e.contains("sensor"), "{e}");
+    let c = s.sim_config(armlock::sim::Model::Hifi, 1.0, 1).unwrap();
+    assert_eq!(c.model, armlock::sim::Model::TwoArm);
 }
 
 #[test]

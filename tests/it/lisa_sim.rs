@@ -123,3 +123,276 @@ fn long_arm_delay_line_is_allocated_once_and_delays_a_tone() {
     }
     assert!(worst < 1e-12, "worst error {worst:e}");
 }
+
+// ---- The two-arm time-domain model (src/sim/two_arm.rs) ----
+
+mod two_arm {
+    use armlock::design::Design;
+    use armlock::sim::sink::{Control, Frame, FrameSink, Outcome, VecSink};
+    use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput};
+    use armlock::sim::{DiscreteLoop, Model, SimConfig, Simulation, Sources};
+    use armlock::spectral::{chi2_quantile_wh, welch, Detrend, WelchConfig};
+    use std::time::Instant;
+
+    fn lisa(duration_s: f64) -> SimConfig {
+        let d = Design::preset("lisa-mdal").expect("preset");
+        SimConfig::from_design(&d, Model::Hifi, duration_s, 1).expect("config")
+    }
+
+    /// Lagrange weights of order `n` (odd) for fraction `mu`, straight from the product
+    /// formula (independent of the library's prefix/suffix form).
+    fn weights(n: usize, mu: f64) -> Vec<f64> {
+        let h = (n as i64 + 1) / 2;
+        let nodes: Vec<f64> = (-(h - 1)..=h).map(|j| j as f64).collect();
+        nodes
+            .iter()
+            .map(|&xj| {
+                nodes
+                    .iter()
+                    .filter(|&&xk| xk != xj)
+                    .map(|&xk| (mu - xk) / (xj - xk))
+                    .product()
+            })
+            .collect()
+    }
+
+    /// `x(n - d)` by Lagrange interpolation of order 31 over `x` (zero before the start).
+    fn delayed(x: &[f64], n: usize, d: f64) -> (f64, f64) {
+        let p = n as f64 - d;
+        let i0 = p.floor();
+        let mu = p - i0;
+        let w = weights(31, mu);
+        let (mut acc, mut mag) = (0.0, 0.0);
+        for (k, wk) in w.iter().enumerate() {
+            let i = i0 as i64 - 15 + k as i64;
+            let v = if i >= 0 { x[i as usize] } else { 0.0 };
+            acc += wk * v;
+            mag += (wk * v).abs();
+        }
+        (acc, mag)
+    }
+
+    #[test]
+    fn open_loop_beats_equal_the_closed_form() {
+        // Laser noise only, open loop, a Doppler polynomial per arm, 1 kHz so the light
+        // returns many times within the run: each beat is laser - (Lagrange-delayed laser)
+        // - D_1j(t), to rounding.
+        let mut cfg = lisa(80.0);
+        cfg.fs = 1e3;
+        cfg.lock_time_s = f64::INFINITY;
+        cfg.sources = Sources::MASTER_LASER;
+        let spec = cfg.two_arm.as_mut().unwrap();
+        spec.doppler = [
+            ArmDopplerInput::Poly(vec![1.5e7, 2e3, -3.0]),
+            ArmDopplerInput::Poly(vec![-1.4e7]),
+        ];
+        let arms = spec.arms;
+        let dop = spec.doppler.clone();
+        let mut sink = VecSink::default();
+        let sim = Simulation::new(&cfg).unwrap();
+        assert_eq!(sim.run(3, &mut sink, Control::default()).unwrap(), Outcome::Completed);
+        let laser = sink.channel(ch2::LASER);
+        assert_eq!(laser, sink.channel(ch2::LASER_FREE));
+        let eps = f64::EPSILON;
+        for (j, (tau, chan, dchan)) in [
+            (arms.tau_13, ch2::BEAT_13, ch2::DOPPLER_13),
+            (arms.tau_12, ch2::BEAT_12, ch2::DOPPLER_12),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let rt = 2.0 * tau * cfg.fs;
+            let beat = sink.channel(chan);
+            for n in (0..laser.len()).step_by(7) {
+                let t = n as f64 / cfg.fs;
+                let d = dop[j].at(t);
+                assert!((sink.frames[n][dchan] - d).abs() <= 4.0 * eps * d.abs());
+                let (del, mag) = delayed(&laser, n, rt);
+                let want = laser[n] - del - d;
+                let tol = 200.0 * eps * (laser[n].abs() + mag + d.abs());
+                let err = (beat[n] - want).abs();
+                assert!(err <= tol, "arm {j} n {n}: {} vs {want} (tol {tol})", beat[n]);
+            }
+        }
+        // Noise off entirely: the beats are exactly minus the Doppler.
+        cfg.sources = Sources::NONE;
+        let mut sink = VecSink::default();
+        Simulation::new(&cfg)
+            .unwrap()
+            .run(3, &mut sink, Control::default())
+            .unwrap();
+        for (n, f) in sink.frames.iter().enumerate().step_by(13) {
+            let t = n as f64 / cfg.fs;
+            assert_eq!(f[ch2::BEAT_13], -dop[0].at(t));
+            assert_eq!(f[ch2::BEAT_12], -dop[1].at(t));
+        }
+    }
+
+    #[test]
+    fn discrete_loop_matches_the_continuous_one_in_band() {
+        // Bilinear warping ~ (pi f/fs)^2/3 and the Lagrange error are far below 1e-6 up to
+        // 1 Hz, so there the discrete loop the model realises equals TwoArmLoop.
+        let sim = Simulation::new(&lisa(1.0)).unwrap();
+        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+            panic!("a two-arm design runs the two-arm model")
+        };
+        assert!((t.loop_delay_samples() - 1.2305164769729844).abs() < 1e-9);
+        for f in [1e-5, 3e-3, 0.1, 0.77, 1.0] {
+            let (ld, lc) = (t.open_loop(f), t.continuous_loop().open_loop(f));
+            let r = (ld / lc - 1.0).norm();
+            assert!(r < 1e-6, "f {f}: discrete {ld} continuous {lc} ({r})");
+        }
+    }
+
+    /// Keeps the laser channel only.
+    struct Laser(Vec<f64>);
+    impl FrameSink for Laser {
+        fn push(&mut self, f: &Frame) -> armlock::Result<()> {
+            self.0.push(f[ch2::LASER]);
+            Ok(())
+        }
+    }
+
+    /// Band power of the Welch estimate vs the integral of the predicted PSD, and the
+    /// chi-square bounds (z = 4.5) of the estimate.
+    fn check_band(
+        t: &armlock::sim::two_arm::TwoArm,
+        x: &[f64],
+        fs: f64,
+        nperseg: usize,
+        band: (f64, f64),
+    ) -> f64 {
+        let cfg = WelchConfig {
+            nperseg: Some(nperseg),
+            detrend: Detrend::Linear,
+            ..WelchConfig::default()
+        };
+        let s = welch(x, fs, &cfg).unwrap();
+        let idx: Vec<usize> = (0..s.f.len())
+            .filter(|&i| s.f[i] >= band.0 && s.f[i] < band.1)
+            .collect();
+        let df = s.resolution_hz[idx[0]];
+        let est: f64 = idx.iter().map(|&i| s.psd[i]).sum::<f64>() * df;
+        // The prediction integrated over the same bins (midpoint rule, 20 points per null:
+        // they are 1/tbar = 0.03 Hz apart).
+        let (lo, hi) = (s.f[idx[0]] - df / 2.0, s.f[*idx.last().unwrap()] + df / 2.0);
+        let m = ((hi - lo) / 1.5e-3).ceil() as usize;
+        let h = (hi - lo) / m as f64;
+        let pred: f64 = (0..m)
+            .map(|k| t.predicted_asd(lo + (k as f64 + 0.5) * h).powi(2) * h)
+            .sum();
+        // Independent chi-square variables: k_eff averages per bin, Hann bins correlated
+        // with their neighbours (count every other one).
+        let nu = 2.0 * s.eff_averages[idx[0]] * idx.len() as f64 / 2.0;
+        let (lo_b, hi_b) = (
+            chi2_quantile_wh(nu, -4.5) / nu,
+            chi2_quantile_wh(nu, 4.5) / nu,
+        );
+        let r = est / pred;
+        assert!(
+            r > lo_b && r < hi_b,
+            "band {band:?}: estimate/prediction {r} outside [{lo_b}, {hi_b}]"
+        );
+        r
+    }
+
+    #[test]
+    fn locked_laser_follows_the_discrete_closed_loop() {
+        // 120 s of lisa-mdal at 100 kHz, every source on; the laser after 20 s.
+        let cfg = lisa(120.0);
+        let sim = Simulation::new(&cfg).unwrap();
+        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+            panic!("two-arm")
+        };
+        let mut sink = Laser(Vec::with_capacity(cfg.samples() as usize));
+        let t0 = Instant::now();
+        let out = sim.run(5, &mut sink, Control::default()).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        assert_eq!(out, Outcome::Completed);
+        let x = &sink.0[(20.0 * cfg.fs) as usize..];
+        let mut ratios = Vec::new();
+        for band in [(100.0, 200.0), (1000.0, 1100.0), (4000.0, 5000.0)] {
+            ratios.push((band, check_band(t, x, cfg.fs, 100_000, band)));
+        }
+        // The low band with 10 s segments (0.1 Hz bins).
+        ratios.push(((0.3, 1.0), check_band(t, x, cfg.fs, 1_000_000, (0.3, 1.0))));
+        println!("two-arm locked ASD, 120 s at 100 kHz in {wall:.1} s: {ratios:?}");
+    }
+
+    #[test]
+    fn same_seed_same_frames() {
+        let cfg = lisa(0.3);
+        let sim = Simulation::new(&cfg).unwrap();
+        let run = |seed| {
+            let mut s = VecSink::default();
+            sim.run(seed, &mut s, Control::default()).unwrap();
+            s.frames
+        };
+        let (a, b, c) = (run(9), run(9), run(10));
+        assert!(a.iter().zip(&b).all(|(x, y)| x
+            .iter()
+            .zip(y)
+            .all(|(p, q)| p.to_bits() == q.to_bits())));
+        assert_ne!(a, c);
+    }
+
+    fn err_of(cfg: &SimConfig) -> String {
+        Simulation::new(cfg).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn bad_input_names_the_key() {
+        for bad in [0.0, -1.0, f64::NAN, 1e9] {
+            let mut c = lisa(1.0);
+            c.two_arm.as_mut().unwrap().arms.tau_12 = bad;
+            let e = err_of(&c);
+            assert!(e.contains("two_arm.arms.tau_12"), "{bad}: {e}");
+        }
+        let mut c = lisa(1e30);
+        c.duration_s = 1e30;
+        assert!(err_of(&c).contains("duration_s"));
+        let mut c = lisa(1.0);
+        c.two_arm.as_mut().unwrap().loop_delay_s = f64::NAN;
+        assert!(err_of(&c).contains("two_arm.loop_delay_s"));
+        // A series shorter than the run.
+        let mut c = lisa(10.0);
+        c.two_arm.as_mut().unwrap().doppler[1] = ArmDopplerInput::Series {
+            t0: 0.0,
+            dt: 1.0,
+            values: std::sync::Arc::new(vec![0.0; 5]),
+            source: "x.csv".into(),
+        };
+        assert!(err_of(&c).contains("doppler.arm_12"));
+        // The CSV reader: a missing column, a bad number, uneven times.
+        let cols = ["a13".to_string(), "a12".to_string()];
+        let key = |k: &str| format!("d.toml: doppler.{k}");
+        let e = read_csv("time_s,a13\n0,1\n1,2\n", "x.csv", &cols, &key).unwrap_err();
+        assert!(e.to_string().contains("doppler.column_12"), "{e}");
+        assert!(e.to_string().contains("a12"), "{e}");
+        let e = read_csv("time_s,a13,a12\n0,1,2\n1,x,2\n", "x.csv", &cols, &key).unwrap_err();
+        assert!(e.to_string().contains("line 3"), "{e}");
+        let e = read_csv("time_s,a13,a12\n0,1,2\n1,1,2\n3,1,2\n", "x.csv", &cols, &key);
+        assert!(e.unwrap_err().to_string().contains("uniformly"));
+        let ok = read_csv("# c\ntime_s,a13,a12\n0,1,2\n2,3,4\n", "x.csv", &cols, &key).unwrap();
+        assert_eq!(ok[0].at(1.0), 2.0);
+        assert_eq!(ok[1].at(1.5), 3.5);
+        // The design's [doppler] section.
+        let base = include_str!("../../designs/lisa-mdal.toml");
+        for (extra, k) in [
+            ("[doppler]\npoly_13_hz = [nan]\n", "doppler.poly_13_hz"),
+            ("[doppler]\npoly_12_hz = [1, 2, 3, 4, 5]\n", "doppler.poly_12_hz"),
+            ("[doppler]\ncsv = \"a.csv\"\npoly_13_hz = [1]\n", "doppler.csv"),
+            ("[doppler]\nfoo = 1\n", "foo"),
+        ] {
+            let e = Design::from_toml_str(&format!("{base}\n{extra}"), "d.toml").unwrap_err();
+            assert!(e.to_string().contains(k), "{extra}: {e}");
+        }
+        let d = Design::from_toml_str(
+            &format!("{base}\n[doppler]\ncsv = \"/nonexistent/o.csv\"\n"),
+            "d.toml",
+        )
+        .unwrap();
+        let e = SimConfig::from_design(&d, Model::Hifi, 1.0, 1).unwrap_err();
+        assert!(e.to_string().contains("doppler.csv"), "{e}");
+    }
+}
