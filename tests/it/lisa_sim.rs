@@ -244,11 +244,15 @@ mod two_arm {
         }
     }
 
-    /// Keeps the laser channel only.
-    struct Laser(Vec<f64>);
+    /// Keeps the laser channel after `skip` samples.
+    struct Laser(Vec<f64>, u64);
     impl FrameSink for Laser {
         fn push(&mut self, f: &Frame) -> armlock::Result<()> {
-            self.0.push(f[ch2::LASER]);
+            if self.1 == 0 {
+                self.0.push(f[ch2::LASER]);
+            } else {
+                self.1 -= 1;
+            }
             Ok(())
         }
     }
@@ -261,7 +265,7 @@ mod two_arm {
         fs: f64,
         nperseg: usize,
         band: (f64, f64),
-    ) -> f64 {
+    ) -> (f64, f64, f64) {
         let cfg = WelchConfig {
             nperseg: Some(nperseg),
             detrend: Detrend::Linear,
@@ -289,34 +293,55 @@ mod two_arm {
             chi2_quantile_wh(nu, 4.5) / nu,
         );
         let r = est / pred;
-        assert!(
-            r > lo_b && r < hi_b,
-            "band {band:?}: estimate/prediction {r} outside [{lo_b}, {hi_b}]"
-        );
-        r
+        (r, lo_b, hi_b)
     }
 
     #[test]
     fn locked_laser_follows_the_discrete_closed_loop() {
-        // 120 s of lisa-mdal at 100 kHz, every source on; the laser after 20 s.
-        let cfg = lisa(120.0);
+        // 250 s of lisa-mdal at 100 kHz, every source on; the laser after 100 s (three
+        // round trips: the light returned before 2 tau is the laser's zero history, so the
+        // loop settles over several 33 s round trips).
+        let cfg = lisa(250.0);
         let sim = Simulation::new(&cfg).unwrap();
         let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
             panic!("two-arm")
         };
-        let mut sink = Laser(Vec::with_capacity(cfg.samples() as usize));
+        let skip = (100.0 * cfg.fs) as u64;
+        let mut sink = Laser(Vec::with_capacity((cfg.samples() - skip) as usize), skip);
         let t0 = Instant::now();
         let out = sim.run(5, &mut sink, Control::default()).unwrap();
         let wall = t0.elapsed().as_secs_f64();
         assert_eq!(out, Outcome::Completed);
-        let x = &sink.0[(20.0 * cfg.fs) as usize..];
+        let x = &sink.0[..];
         let mut ratios = Vec::new();
-        for band in [(100.0, 200.0), (1000.0, 1100.0), (4000.0, 5000.0)] {
+        for band in [
+            (100.0, 200.0),
+            (500.0, 600.0),
+            (1000.0, 1100.0),
+            (2000.0, 2100.0),
+            (4000.0, 4100.0),
+            (10e3, 10.1e3),
+        ] {
             ratios.push((band, check_band(t, x, cfg.fs, 100_000, band)));
         }
         // The low band with 10 s segments (0.1 Hz bins).
         ratios.push(((0.3, 1.0), check_band(t, x, cfg.fs, 1_000_000, (0.3, 1.0))));
-        println!("two-arm locked ASD, 120 s at 100 kHz in {wall:.1} s: {ratios:?}");
+        println!("two-arm locked ASD, 250 s at 100 kHz in {wall:.1} s: {ratios:?}");
+        // Where the loop gain is low (|G| < 1 above ~2 kHz) the start's residual dies within
+        // a few round trips and the estimate is the stationary prediction, within the
+        // chi-square bounds; so is the heavily suppressed 0.3-1 Hz band.
+        for &(band, (r, lo, hi)) in &ratios {
+            if band.0 >= 2000.0 || band.1 <= 1.0 {
+                assert!(r > lo && r < hi, "band {band:?}: ratio {r} outside [{lo}, {hi}]");
+            } else {
+                // Below, the residual of the start falls by ~|G|/(1+|G|) per 33 s round trip
+                // (|G| = 5.6 at 150 Hz): the laser is still quieter than the stationary
+                // prediction after 250 s, never louder (docs/lisa-sim.md).
+                assert!(r < hi, "band {band:?}: ratio {r} above {hi}");
+            }
+        }
+        let conv: Vec<f64> = ratios[..4].iter().map(|x| x.1 .0).collect();
+        assert!(conv.windows(2).all(|w| w[0] < w[1]), "{conv:?}");
     }
 
     #[test]
