@@ -24,10 +24,10 @@
 
 use super::config::{stream, SimConfig};
 use super::sink::{ChannelSet, Frame, NCHAN};
-use super::SimModel;
 pub use super::two_arm_input::{
     arm_doppler, read_csv, ArmDopplerInput, TwoArmSpec, MAX_ROUND_TRIP_SAMPLES,
 };
+use super::SimModel;
 use crate::filter::{DigitalFilter, DigitalFilterState, Lagrange, LagrangeDelay, Method, Process};
 use crate::lti::Lti;
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
@@ -326,10 +326,8 @@ impl SimModel<NCHAN> for TwoArm {
         let on = self.on;
         let nf = draw(on.master_laser, &self.laser, &mut st.laser);
         let mut shot = [0.0; 2];
-        for j in 0..2 {
-            let m = draw(on.master_shot, &self.shot, &mut st.shot_m[j]);
-            let f = draw(on.repeater_shot, &self.shot, &mut st.shot_f[j]);
-            shot[j] = m - f;
+        for ((s, m), f) in shot.iter_mut().zip(&mut st.shot_m).zip(&mut st.shot_f) {
+            *s = draw(on.master_shot, &self.shot, m) - draw(on.repeater_shot, &self.shot, f);
         }
         // c(n - D) from c[n - k] and c[n - k - 1] (k >= 1: both already computed).
         let m = self.cmd_mask;

@@ -99,7 +99,10 @@ impl TwoArmSpec {
             match d {
                 ArmDopplerInput::Poly(c) => {
                     if c.iter().any(|x| !x.is_finite()) {
-                        return Err(Error::input(key, format!("non-finite coefficient in {c:?}")));
+                        return Err(Error::input(
+                            key,
+                            format!("non-finite coefficient in {c:?}"),
+                        ));
                     }
                 }
                 ArmDopplerInput::Series {
@@ -170,7 +173,10 @@ pub fn read_csv(
         idx[j] = names.iter().position(|n| n == c).ok_or_else(|| {
             Error::input(
                 key(k),
-                format!("{path} has no column {c:?} (its columns: {})", names.join(", ")),
+                format!(
+                    "{path} has no column {c:?} (its columns: {})",
+                    names.join(", ")
+                ),
             )
         })?;
     }
@@ -179,12 +185,19 @@ pub fn read_csv(
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
         let num = |i: usize| -> Result<f64> {
             let s = f.get(i).copied().unwrap_or("");
-            s.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
-                Error::input(
-                    key("csv"),
-                    format!("{path} line {}: expected a number in column {}, found {s:?}", ln + 1, i + 1),
-                )
-            })
+            s.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        key("csv"),
+                        format!(
+                            "{path} line {}: expected a number in column {}, found {s:?}",
+                            ln + 1,
+                            i + 1
+                        ),
+                    )
+                })
         };
         t.push(num(0)?);
         v[0].push(num(idx[0])?);
@@ -197,10 +210,14 @@ pub fn read_csv(
         ));
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if let Some(i) = (1..t.len()).find(|&i| dt <= 0.0 || ((t[i] - t[i - 1]) - dt).abs() > 1e-6 * dt) {
+    if let Some(i) = (1..t.len()).find(|&i| dt <= 0.0 || ((t[i] - t[i - 1]) - dt).abs() > 1e-6 * dt)
+    {
         return Err(Error::input(
             key("csv"),
-            format!("{path}: times must be uniformly spaced and increasing (row {})", i + 1),
+            format!(
+                "{path}: times must be uniformly spaced and increasing (row {})",
+                i + 1
+            ),
         ));
     }
     let [a, b] = v;

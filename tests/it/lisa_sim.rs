@@ -190,7 +190,10 @@ mod two_arm {
         let dop = spec.doppler.clone();
         let mut sink = VecSink::default();
         let sim = Simulation::new(&cfg).unwrap();
-        assert_eq!(sim.run(3, &mut sink, Control::default()).unwrap(), Outcome::Completed);
+        assert_eq!(
+            sim.run(3, &mut sink, Control::default()).unwrap(),
+            Outcome::Completed
+        );
         let laser = sink.channel(ch2::LASER);
         assert_eq!(laser, sink.channel(ch2::LASER_FREE));
         let eps = f64::EPSILON;
@@ -211,7 +214,11 @@ mod two_arm {
                 let want = laser[n] - del - d;
                 let tol = 200.0 * eps * (laser[n].abs() + mag + d.abs());
                 let err = (beat[n] - want).abs();
-                assert!(err <= tol, "arm {j} n {n}: {} vs {want} (tol {tol})", beat[n]);
+                assert!(
+                    err <= tol,
+                    "arm {j} n {n}: {} vs {want} (tol {tol})",
+                    beat[n]
+                );
             }
         }
         // Noise off entirely: the beats are exactly minus the Doppler.
@@ -242,6 +249,103 @@ mod two_arm {
             let r = (ld / lc - 1.0).norm();
             assert!(r < 1e-6, "f {f}: discrete {ld} continuous {lc} ({r})");
         }
+    }
+
+    /// The last unity-gain crossing of `l` below `f_max` (scanned down in 0.25 Hz steps,
+    /// then bisected) and the phase margin there (deg).
+    fn last_crossing(l: &dyn Fn(f64) -> num_complex::Complex64, f_max: f64) -> (f64, f64) {
+        let g = |f: f64| l(f).norm() - 1.0;
+        let mut hi = f_max;
+        while g(hi - 0.25) < 0.0 {
+            hi -= 0.25;
+        }
+        let mut lo = hi - 0.25;
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (lo, 180.0 - l(lo).arg().abs().to_degrees())
+    }
+
+    /// The lowest unity-gain crossing (bisected in log f between 1e-7 and 1e-4 Hz).
+    fn first_crossing(l: &dyn Fn(f64) -> num_complex::Complex64) -> f64 {
+        let (mut lo, mut hi) = (1e-7f64, 1e-4f64);
+        for _ in 0..100 {
+            let mid = (lo * hi).sqrt();
+            if l(mid).norm() < 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
+    #[test]
+    fn discrete_and_continuous_loops_compared() {
+        // The bilinear controller (stage 5's 30 and 300 kHz poles map to z = -0.23, -0.81),
+        // the 1.23-sample loop delay (one sample + linear interpolation) and the Lagrange
+        // arms against TwoArmLoop: same gain at 3 mHz and lower UGF, a last crossing moved by
+        // the warping of tan(pi f/fs) and the interpolator's droop.
+        let sim = Simulation::new(&lisa(1.0)).unwrap();
+        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+            panic!("two-arm")
+        };
+        let c = t.continuous_loop();
+        let (gd, gc) = (t.open_loop(3e-3).norm(), c.open_loop(3e-3).norm());
+        assert!((gd / gc - 1.0).abs() < 1e-9, "{gd} {gc}");
+        let (ld, lc) = (
+            first_crossing(&|f| t.open_loop(f)),
+            first_crossing(&|f| c.open_loop(f)),
+        );
+        assert!((ld / lc - 1.0).abs() < 1e-9, "{ld} {lc}");
+        let (ud, pd) = last_crossing(&|f| t.open_loop(f), 49e3);
+        let (uc, pc) = last_crossing(&|f| c.open_loop(f), 49e3);
+        println!(
+            "two-arm discrete vs continuous: |L(3 mHz)| {gd:.1} vs {gc:.1}; lower UGF {ld:.4e} vs \
+             {lc:.4e} Hz; last crossing {ud:.1} Hz (margin {pd:.1} deg) vs {uc:.1} Hz ({pc:.1} deg)"
+        );
+        // The discrete gain near 14 kHz is ~12% low (bilinear: G is read at
+        // (fs/pi) tan(pi f/fs), 7.5% higher in f, on its f^-0.66 slope; the linear
+        // interpolation of the loop delay droops to 0.93), so the last crossing moves down by
+        // ~14% (12.6 vs 14.6 kHz) with more margin; the gap is bounded here.
+        assert!(ud < uc && ud / uc > 0.8, "{ud} {uc}");
+        assert!(pd > 0.0 && pc > 0.0, "{pd} {pc}");
+    }
+
+    #[test]
+    #[ignore = "headline run: 1000 s of lisa-mdal at 100 kHz (1e8 samples)"]
+    fn headline_1000_s_run() {
+        let cfg = lisa(1000.0);
+        let sim = Simulation::new(&cfg).unwrap();
+        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+            panic!("two-arm")
+        };
+        let skip = (700.0 * cfg.fs) as u64;
+        let mut sink = Laser(Vec::with_capacity((cfg.samples() - skip) as usize), skip);
+        let t0 = Instant::now();
+        let out = sim.run(1, &mut sink, Control::default()).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let peak = sink.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        println!("1000 s: {out:?} in {wall:.1} s, max |laser| over 700-1000 s {peak:.3e} Hz");
+        for (band, seg) in [
+            ((0.3, 1.0), 1_000_000),
+            ((100.0, 200.0), 100_000),
+            ((500.0, 600.0), 100_000),
+            ((1000.0, 1100.0), 100_000),
+            ((4000.0, 4100.0), 100_000),
+            ((10e3, 10.1e3), 100_000),
+        ] {
+            println!(
+                "  band {band:?}: {:?}",
+                check_band(t, &sink.0, cfg.fs, seg, band)
+            );
+        }
+        assert_eq!(out, Outcome::Completed);
     }
 
     /// Keeps the laser channel after `skip` samples.
@@ -332,7 +436,10 @@ mod two_arm {
         // chi-square bounds; so is the heavily suppressed 0.3-1 Hz band.
         for &(band, (r, lo, hi)) in &ratios {
             if band.0 >= 2000.0 || band.1 <= 1.0 {
-                assert!(r > lo && r < hi, "band {band:?}: ratio {r} outside [{lo}, {hi}]");
+                assert!(
+                    r > lo && r < hi,
+                    "band {band:?}: ratio {r} outside [{lo}, {hi}]"
+                );
             } else {
                 // Below, the residual of the start falls by ~|G|/(1+|G|) per 33 s round trip
                 // (|G| = 5.6 at 150 Hz): the laser is still quieter than the stationary
@@ -354,10 +461,10 @@ mod two_arm {
             s.frames
         };
         let (a, b, c) = (run(9), run(9), run(10));
-        assert!(a.iter().zip(&b).all(|(x, y)| x
+        assert!(a
             .iter()
-            .zip(y)
-            .all(|(p, q)| p.to_bits() == q.to_bits())));
+            .zip(&b)
+            .all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())));
         assert_ne!(a, c);
     }
 
@@ -396,7 +503,12 @@ mod two_arm {
         assert!(e.to_string().contains("a12"), "{e}");
         let e = read_csv("time_s,a13,a12\n0,1,2\n1,x,2\n", "x.csv", &cols, &key).unwrap_err();
         assert!(e.to_string().contains("line 3"), "{e}");
-        let e = read_csv("time_s,a13,a12\n0,1,2\n1,1,2\n3,1,2\n", "x.csv", &cols, &key);
+        let e = read_csv(
+            "time_s,a13,a12\n0,1,2\n1,1,2\n3,1,2\n",
+            "x.csv",
+            &cols,
+            &key,
+        );
         assert!(e.unwrap_err().to_string().contains("uniformly"));
         let ok = read_csv("# c\ntime_s,a13,a12\n0,1,2\n2,3,4\n", "x.csv", &cols, &key).unwrap();
         assert_eq!(ok[0].at(1.0), 2.0);
@@ -405,8 +517,14 @@ mod two_arm {
         let base = include_str!("../../designs/lisa-mdal.toml");
         for (extra, k) in [
             ("[doppler]\npoly_13_hz = [nan]\n", "doppler.poly_13_hz"),
-            ("[doppler]\npoly_12_hz = [1, 2, 3, 4, 5]\n", "doppler.poly_12_hz"),
-            ("[doppler]\ncsv = \"a.csv\"\npoly_13_hz = [1]\n", "doppler.csv"),
+            (
+                "[doppler]\npoly_12_hz = [1, 2, 3, 4, 5]\n",
+                "doppler.poly_12_hz",
+            ),
+            (
+                "[doppler]\ncsv = \"a.csv\"\npoly_13_hz = [1]\n",
+                "doppler.csv",
+            ),
             ("[doppler]\nfoo = 1\n", "foo"),
         ] {
             let e = Design::from_toml_str(&format!("{base}\n{extra}"), "d.toml").unwrap_err();
