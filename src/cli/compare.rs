@@ -15,8 +15,7 @@ pub struct Args {
     /// Skip the Doppler pulling.
     #[arg(long)]
     no_doppler: bool,
-    /// Print the JSON table on stdout.
-    #[arg(long)]
+    #[arg(long, help = super::JSON_HELP)]
     json: bool,
     /// Skip the figures.
     #[arg(long)]

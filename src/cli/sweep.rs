@@ -35,6 +35,9 @@ enum Cmd {
         /// Skip the figures.
         #[arg(long, help_heading = super::OUTPUTS)]
         no_figures: bool,
+        /// Print sweep.json (the merged rows) on stdout instead of the text summary.
+        #[arg(long, help_heading = super::OUTPUTS)]
+        json: bool,
     },
 }
 
@@ -59,6 +62,10 @@ struct RunArgs {
     /// Skip the figures (shards never draw them).
     #[arg(long, help_heading = super::OUTPUTS)]
     no_figures: bool,
+    /// Print sweep.json (the design, the axes and every row) on stdout instead of the text
+    /// summary.
+    #[arg(long, help_heading = super::OUTPUTS)]
+    json: bool,
     /// Band of the minimum suppression (and the locked ASD), Hz: `lo:hi`.
     #[arg(long, default_value = "1:10", help_heading = super::OPTIONS)]
     band: String,
@@ -114,12 +121,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         dirs,
         out,
         no_figures,
+        json,
     }) = args.command
     {
         let r = armlock::study::merge(&dirs)?;
         r.write(&out, &command_line)?;
         if !no_figures {
             armlock::study::figures::save(&r, &out)?;
+        }
+        if json {
+            println!("{}", r.json()?);
+            return Ok(());
         }
         println!(
             "merged {} shards ({} points) into {}",
@@ -175,6 +187,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     r.write(&a.out, &command_line)?;
     if !a.no_figures && shard.is_none() {
         armlock::study::figures::save(&r, &a.out)?;
+    }
+    if a.json {
+        println!("{}", r.json()?);
+        return Ok(());
     }
     println!("{}", r.summary_text());
     println!("wrote {}", a.out.display());

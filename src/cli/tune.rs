@@ -4,7 +4,9 @@
 use armlock::design::Design;
 use armlock::requirements::{Requirements, Verdict};
 use armlock::study::compare::compare;
+use armlock::study::floor::conflict;
 use armlock::study::metrics::MetricSettings;
+use armlock::study::pareto::{front, Sweep};
 use armlock::study::tune::{
     round_sig, tune, tuned_text, Free, Objective, Point, Problem, OBJECTIVES,
 };
@@ -45,9 +47,77 @@ pub struct Args {
     /// Skip the Doppler pulling (faster; a pulling requirement then fails as unmeasured).
     #[arg(long)]
     no_doppler: bool,
-    /// Output folder (the tuned design NAME.toml, tune.md, tune.json, tune-bode.svg/png).
+    /// Output folder (the tuned design NAME.toml, tune.md, tune.json, tune-bode.svg/png;
+    /// with --pareto: pareto.csv, pareto.json, pareto.svg/png).
     #[arg(long, default_value = "armlock-tune")]
     out: PathBuf,
+    /// A Pareto front instead of one tuning: `REQ=v1,v2,...` tunes once per value of that
+    /// requirement's limit (max_enhancement_db, max_pulling_hz, min_phase_margin_deg,
+    /// lower_ugf_hz.min/max, lower_pm_deg.min/max) and draws the worst predicted locked noise
+    /// over the curve's band against it, with the floor no master controller goes below.
+    #[arg(long, value_name = "REQ=v1,v2,...")]
+    pareto: Option<String>,
+    #[arg(long, help = super::JSON_HELP)]
+    json: bool,
+}
+
+fn put(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    armlock::io::write_bytes_atomic(path, text)?;
+    Ok(())
+}
+
+/// `--pareto`: one tuning per value; pareto.csv/json and the figure.
+fn run_pareto(a: &Args, problem: &Problem, spec: &str, pb: &ProgressBar) -> anyhow::Result<()> {
+    let sweep = Sweep::parse(spec)?;
+    pb.set_length((a.starts * a.evals * sweep.values.len()) as u64);
+    let f = front(problem, &sweep, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
+    let keys: Vec<String> = problem.free.iter().map(|f| f.key.clone()).collect();
+    let cmd: Vec<String> = std::env::args().collect();
+    let csv = format!("# {}\n{}", cmd.join(" "), f.csv(&keys));
+    put(&a.out.join("pareto.csv"), &csv)?;
+    let j = json!({
+        "command_line": cmd, "design": problem.design.name, "objective": a.objective,
+        "free": problem.free, "front": f,
+    });
+    let text = serde_json::to_string_pretty(&j)?;
+    put(&a.out.join("pareto.json"), &(text.clone() + "\n"))?;
+    let fig = f.figure(&a.objective);
+    let problems = fig.check()?;
+    if !problems.is_empty() {
+        eprintln!("warning: pareto figure: {problems:?}");
+    }
+    fig.save(&a.out, "pareto")?;
+    if a.json {
+        println!("{text}");
+        return Ok(());
+    }
+    for p in &f.points {
+        println!(
+            "{} = {}: worst locked noise {:.2} Hz/rtHz at {:.3} Hz, objective {:.4}, {}",
+            sweep.limit,
+            p.limit,
+            p.worst_noise.0,
+            p.worst_noise.1,
+            p.point.objective,
+            status(&p.point)
+        );
+    }
+    for c in &f.conflicts {
+        println!(
+            "{}: floor {:.2} Hz/rtHz at {:.3} Hz for any master controller (limit {:.2}){}",
+            c.name,
+            c.floor,
+            c.worst_hz,
+            c.limit,
+            c.above.map_or(String::new(), |(lo, hi)| format!(
+                ": cannot be met from {lo:.4} to {hi:.4} Hz"
+            ))
+        );
+    }
+    println!("wrote {}", a.out.display());
+    Ok(())
 }
 
 fn verdict_rows(b: &[Verdict], a: &[Verdict]) -> String {
@@ -122,6 +192,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         max_evals: a.evals,
         seed: a.seed,
     };
+    if let Some(spec) = &a.pareto {
+        let pb = if std::io::stderr().is_terminal() {
+            ProgressBar::new(0)
+        } else {
+            ProgressBar::hidden()
+        };
+        return run_pareto(&a, &problem, spec, &pb);
+    }
     let pb = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new((a.starts * a.evals) as u64);
         if let Ok(st) =
@@ -158,10 +236,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     )?;
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
     let toml_path = a.out.join(format!("{name}.toml"));
-    std::fs::write(&toml_path, &out_text).map_err(|e| Error::io(&toml_path, e))?;
+    put(&toml_path, &out_text)?;
     // The written file (rounded values) is what ships: judge it, not the unrounded optimum.
     let after = problem.evaluate(&rounded);
     let tuned = Design::from_toml_str(&out_text, &toml_path.display().to_string())?;
+    // The floor of each curve requirement: set by the repeater, the arm and the noise, so
+    // the same for every value of the free keys (docs/tuning.md, "The conflict").
+    let tuned_sys = armlock::system::System::from_design(&tuned)?;
+    let floor = problem
+        .requirements
+        .curves
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            c.resolve(&format!("requirements.curves[{i}]"))
+                .map(|c| conflict(&tuned_sys, &c))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
 
     let json = json!({
         "design": design.name, "tuned": name, "objective": a.objective,
@@ -170,9 +261,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "free": problem.free, "values": rounded,
         "before": t.before, "after": after,
         "per_start": t.per_start.iter().map(|p| json!({"values": p.values, "violation": p.violation, "objective": p.objective})).collect::<Vec<_>>(),
+        "floor": floor,
     });
-    let jp = a.out.join("tune.json");
-    std::fs::write(&jp, serde_json::to_string_pretty(&json)?).map_err(|e| Error::io(&jp, e))?;
+    let json_text = serde_json::to_string_pretty(&json)?;
+    put(&a.out.join("tune.json"), &(json_text.clone() + "\n"))?;
 
     let mut md = format!(
         "# {name}: `armlock tune` of {}\n\nObjective `{}`: {:.6} before, {:.6} after. Requirements `{origin}`.\n\
@@ -196,10 +288,26 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "\n{} starts x {} evaluations (seed {}), {} evaluations in all.\n",
         a.starts, a.evals, a.seed, t.evaluations
     ));
-    let mp = a.out.join("tune.md");
-    std::fs::write(&mp, md).map_err(|e| Error::io(&mp, e))?;
+    for c in &floor {
+        md.push_str(&format!(
+            "\nFloor of `{}` for any master controller: {:.4} Hz/sqrt(Hz) at {:.4} Hz \
+             (limit {:.4}){}.\n",
+            c.name,
+            c.floor,
+            c.worst_hz,
+            c.limit,
+            c.above.map_or(String::new(), |(lo, hi)| format!(
+                ": no controller meets it from {lo:.4} to {hi:.4} Hz"
+            ))
+        ));
+    }
+    put(&a.out.join("tune.md"), &md)?;
     let c = compare(&[design.clone(), tuned], &MetricSettings::without_pulling())?;
     c.bode().save(&a.out, "tune-bode")?;
+    if a.json {
+        println!("{json_text}");
+        return Ok(());
+    }
 
     println!("{}: {} -> {}", name, status(&t.before), status(&after));
     for (f, v) in problem.free.iter().zip(&rounded) {

@@ -1,7 +1,9 @@
 //! Design studies: one flat record of a design's figures of merit ([`metrics`]), parameter
 //! sweeps over `--vary` axes ([`grid`], [`sweep`]), in parallel, sharded for clusters and
 //! merged back ([`sweep::merge`]), time-domain metrics through the run API ([`time`]) and
-//! figures of the trade ([`figures`]). docs/studies.md describes the commands.
+//! figures of the trade ([`figures`]), the
+//! locked-noise floor no master controller beats ([`floor`]) and the tuner's Pareto fronts
+//! ([`pareto`]). docs/studies.md describes the commands.
 //!
 //! ```
 //! use armlock::design::Design;
@@ -13,8 +15,10 @@
 
 pub mod compare;
 pub mod figures;
+pub mod floor;
 pub mod grid;
 pub mod metrics;
+pub mod pareto;
 pub mod sweep;
 pub mod time;
 pub mod tune;

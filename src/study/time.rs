@@ -5,14 +5,24 @@
 //!   report's `lock_transient`), the decimator's start-up skipped;
 //! - pulling half peak-to-peak: half the range of the locked master laser after the first
 //!   20 % of the run (the transient);
-//! - locked ASD in the band: the mean of the master laser's Welch ASD over the band's bins,
-//!   after the first 20 %.
+//! - locked ASD in the band: the mean over the band's bins of the master laser's ASD after
+//!   the first 20 % ([`locked_spectrum`]: first differences, Welch with a linear detrend,
+//!   divided by the difference's response, seeds averaged), its largest bin, and the
+//!   prediction (the noise budget on the model's loop) averaged over the same bins.
+//!
+//! Why the differences: the locked laser follows the pulled Doppler (tens of MHz at orbital
+//! frequencies). Welch with a mean detrend leaks that ramp through the window's sidelobes
+//! into the band: at 1-10 Hz it gave 61 Hz/sqrt(Hz) for a 300 s run, 1.25 kHz for 60 s and
+//! 17 kHz for 20 s (the prediction is about 40). A difference turns the segment's curvature
+//! into a ramp the linear detrend removes, so the leakage falls below the noise.
 
 use crate::design::Design;
 use crate::run::{simulate_in_memory, DopplerSource, SaveRate, Seeds, SimulateRequest};
 use crate::sim::sink::{Control, Outcome};
 use crate::sim::Model;
-use crate::spectral::{welch, WelchConfig};
+use crate::spectral::{chi2_quantile_wh, welch, Detrend, WelchConfig};
+use crate::system::System;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// What time-domain runs a sweep point gets.
@@ -47,6 +57,10 @@ pub struct TimeMetrics {
     pub pulling_half_pp_hz: Option<f64>,
     /// Mean locked ASD in the band (Hz/sqrt(Hz)).
     pub locked_asd_hz: Option<f64>,
+    /// The noise budget's prediction averaged over the same bins (Hz/sqrt(Hz)).
+    pub predicted_asd_hz: Option<f64>,
+    /// The largest bin of the locked ASD in the band (Hz/sqrt(Hz)).
+    pub locked_asd_max_hz: Option<f64>,
     /// Why the runs gave no metrics (diverged, failed), if they did not.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub failure: Option<String>,
@@ -57,9 +71,15 @@ pub struct TimeMetrics {
 
 impl TimeMetrics {
     /// Number of numeric columns.
-    pub const COUNT: usize = 3;
+    pub const COUNT: usize = 5;
     /// Their names in `sweep.csv`.
-    pub const NAMES: [&'static str; 3] = ["lock_peak_hz", "pulling_half_pp_hz", "locked_asd_hz"];
+    pub const NAMES: [&'static str; 5] = [
+        "lock_peak_hz",
+        "pulling_half_pp_hz",
+        "locked_asd_hz",
+        "predicted_asd_hz",
+        "locked_asd_max_hz",
+    ];
 
     /// No metrics.
     pub fn none() -> TimeMetrics {
@@ -67,26 +87,32 @@ impl TimeMetrics {
             lock_peak_hz: None,
             pulling_half_pp_hz: None,
             locked_asd_hz: None,
+            predicted_asd_hz: None,
+            locked_asd_max_hz: None,
             failure: None,
             diverged: false,
         }
     }
 
     /// The numeric columns.
-    pub fn values(&self) -> [Option<f64>; 3] {
+    pub fn values(&self) -> [Option<f64>; 5] {
         [
             self.lock_peak_hz,
             self.pulling_half_pp_hz,
             self.locked_asd_hz,
+            self.predicted_asd_hz,
+            self.locked_asd_max_hz,
         ]
     }
 
     /// From [`TimeMetrics::values`] (the failure text lives in the row's message).
-    pub fn from_values(v: &[Option<f64>; 3]) -> TimeMetrics {
+    pub fn from_values(v: &[Option<f64>; 5]) -> TimeMetrics {
         TimeMetrics {
             lock_peak_hz: v[0],
             pulling_half_pp_hz: v[1],
             locked_asd_hz: v[2],
+            predicted_asd_hz: v[3],
+            locked_asd_max_hz: v[4],
             ..TimeMetrics::none()
         }
     }
@@ -122,7 +148,8 @@ pub fn time_metrics(design: &Design, t: &TimeSettings) -> TimeMetrics {
             }
         }
     };
-    let (mut peak, mut pp, mut asd) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut peak, mut pp, mut tails) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rate = fs;
     for r in &runs {
         if let Outcome::Diverged { at_s, value_hz } = r.outcome {
             return TimeMetrics {
@@ -138,7 +165,7 @@ pub fn time_metrics(design: &Design, t: &TimeSettings) -> TimeMetrics {
         else {
             continue;
         };
-        let rate = r.sample_rate_hz;
+        rate = r.sample_rate_hz;
         let from = ((design.sim.lock_time_s.max(2.0 * r.delay_s)) * rate).ceil() as usize;
         let p = m
             .iter()
@@ -155,25 +182,163 @@ pub fn time_metrics(design: &Design, t: &TimeSettings) -> TimeMetrics {
                     (l.min(v), h.max(v))
                 });
             pp.push(0.5 * (hi - lo));
-            if let Ok(sp) = welch(tail, rate, &WelchConfig::default()) {
-                let v: Vec<f64> =
-                    sp.f.iter()
-                        .zip(&sp.psd)
-                        .filter(|(f, _)| **f >= t.band.0 && **f <= t.band.1)
-                        .map(|(_, p)| p.sqrt())
-                        .collect();
-                if !v.is_empty() {
-                    asd.push(v.iter().sum::<f64>() / v.len() as f64);
-                }
-            }
+            tails.push(tail);
         }
     }
+    let spec = System::from_design(design)
+        .ok()
+        .and_then(|sys| locked_spectrum(&tails, rate, t.band, &sys, t.model()).ok());
+    let band_mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    let (asd, pred, max) = match &spec {
+        Some(s) => (
+            band_mean(&s.asd),
+            band_mean(&s.predicted),
+            s.asd.iter().copied().reduce(f64::max),
+        ),
+        None => (None, None, None),
+    };
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     TimeMetrics {
         lock_peak_hz: mean(&peak),
         pulling_half_pp_hz: mean(&pp),
-        locked_asd_hz: mean(&asd),
+        locked_asd_hz: asd,
+        predicted_asd_hz: pred,
+        locked_asd_max_hz: max,
         failure: None,
         diverged: false,
+    }
+}
+
+/// A locked laser's ASD in a band from one or more runs, with chi-squared bounds and the
+/// noise budget's prediction at the same frequencies.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LockedSpectrum {
+    /// Bin frequencies in the band (Hz).
+    pub f: Vec<f64>,
+    /// Measured ASD, PSD averaged over the runs (Hz/sqrt(Hz)).
+    pub asd: Vec<f64>,
+    /// Degrees of freedom of each bin (`2 k_eff` per run, summed).
+    pub dof: Vec<f64>,
+    /// The prediction (Hz/sqrt(Hz)): hifi, the budget's total on the delayed loop;
+    /// econ, the master laser and shot-noise terms on the economized loop (it has no
+    /// repeater).
+    pub predicted: Vec<f64>,
+    /// Segment length (samples) of the Welch estimate.
+    pub nperseg: usize,
+}
+
+impl LockedSpectrum {
+    /// Bounds `(lo, hi)` of each bin's *ASD* at the normal deviate `z` (chi-squared,
+    /// Wilson-Hilferty): the true ASD lies inside with the probability of `+-z`.
+    pub fn bounds(&self, z: f64) -> (Vec<f64>, Vec<f64>) {
+        self.asd
+            .iter()
+            .zip(&self.dof)
+            .map(|(a, &nu)| {
+                let p = a * a;
+                let hi_q = chi2_quantile_wh(nu, -z);
+                let lo = (nu * p / chi2_quantile_wh(nu, z)).sqrt();
+                let hi = if hi_q > 0.0 {
+                    (nu * p / hi_q).sqrt()
+                } else {
+                    f64::INFINITY
+                };
+                (lo, hi)
+            })
+            .unzip()
+    }
+}
+
+/// The locked ASD of `runs` (series at `fs`, the transient already cut) in `band`: first
+/// differences, Welch (Hann, linear detrend, segments of `8 fs / band.0` samples if that is
+/// a whole number, else the next power of two, and at most the power of two giving 8
+/// averages), the PSD divided by the
+/// difference's `|2 sin(pi f / fs)|^2`, averaged over the runs; the prediction of `sys`'s
+/// budget on `model`'s loop.
+pub fn locked_spectrum(
+    runs: &[&[f64]],
+    fs: f64,
+    band: (f64, f64),
+    sys: &System,
+    model: Model,
+) -> Result<LockedSpectrum> {
+    let n = runs.iter().map(|r| r.len()).min().unwrap_or(0);
+    if n < 64 {
+        return Err(Error::input(
+            "locked spectrum",
+            format!("expected runs of at least 64 samples, found {n}"),
+        ));
+    }
+    // Eight bins below the band's edge; when `fs / band.0` is a whole number, a multiple
+    // of it, so that a bin falls exactly on the edge (a 1-100 Hz claim is judged at 1 Hz).
+    let per = fs / band.0;
+    let want = if (per - per.round()).abs() < 1e-9 && per >= 8.0 {
+        (8.0 * per.round()) as usize
+    } else {
+        ((8.0 * per).ceil() as usize).next_power_of_two().max(64)
+    };
+    let cfg = WelchConfig {
+        detrend: Detrend::Linear,
+        ..WelchConfig::default()
+    };
+    let nperseg = want.min(cfg.segment_len(n - 1));
+    let cfg = WelchConfig {
+        nperseg: Some(nperseg),
+        ..cfg
+    };
+    let mut f = Vec::new();
+    let mut psd: Vec<f64> = Vec::new();
+    let mut dof: Vec<f64> = Vec::new();
+    for r in runs {
+        let d: Vec<f64> = r.windows(2).map(|w| w[1] - w[0]).collect();
+        let sp = welch(&d, fs, &cfg)?;
+        let keep: Vec<usize> = (0..sp.f.len())
+            .filter(|&i| sp.f[i] >= band.0 && sp.f[i] <= band.1 && sp.f[i] > 0.0)
+            .collect();
+        if psd.is_empty() {
+            f = keep.iter().map(|&i| sp.f[i]).collect();
+            psd = vec![0.0; keep.len()];
+            dof = vec![0.0; keep.len()];
+        }
+        for (j, &i) in keep.iter().enumerate().take(psd.len()) {
+            let h = 2.0 * (std::f64::consts::PI * sp.f[i] / fs).sin();
+            psd[j] += sp.psd[i] / (h * h);
+            dof[j] += 2.0 * sp.eff_averages[i];
+        }
+    }
+    if f.is_empty() {
+        return Err(Error::input(
+            "locked spectrum",
+            format!("no bin in the band {}-{} Hz", band.0, band.1),
+        ));
+    }
+    let k = runs.len() as f64;
+    let asd = psd.iter().map(|p| (p / k).sqrt()).collect();
+    Ok(LockedSpectrum {
+        predicted: predicted_asd(sys, model, &f),
+        f,
+        asd,
+        dof,
+        nperseg,
+    })
+}
+
+/// The predicted locked ASD of the master laser (Hz/sqrt(Hz)) at `f` for `model` (see
+/// [`LockedSpectrum::predicted`]).
+pub fn predicted_asd(sys: &System, model: Model, f: &[f64]) -> Vec<f64> {
+    let inputs = sys.budget_inputs();
+    match model {
+        Model::Hifi => crate::response::budget::noise_budget(&sys.delayed_loop(), &inputs, f).total,
+        Model::Econ => match sys.econ_loop() {
+            Some(lp) => {
+                let b = crate::response::budget::noise_budget(&lp, &inputs, f);
+                b.master_laser
+                    .iter()
+                    .zip(&b.master_shot)
+                    .map(|(a, s)| a.hypot(*s))
+                    .collect()
+            }
+            None => vec![f64::NAN; f.len()],
+        },
     }
 }

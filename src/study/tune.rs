@@ -156,11 +156,14 @@ pub enum Objective {
     Pulling,
     /// `upper-ugf:F`: minus `|ln(f_upper / F)|` (hits a target upper UGF).
     UpperUgf(f64),
+    /// `locked-noise:LO:HI`: minus the worst predicted locked noise (the budget's total,
+    /// Hz/sqrt(Hz)) over the band ([`worst_locked_noise`]).
+    LockedNoise(f64, f64),
 }
 
 /// The objective names, for errors and help.
 pub const OBJECTIVES: &str =
-    "min-suppression:LO:HI, min-pm, lower-pm, enhancement, pulling, upper-ugf:F";
+    "min-suppression:LO:HI, min-pm, lower-pm, enhancement, pulling, upper-ugf:F, locked-noise:LO:HI";
 
 impl Objective {
     /// Parses a name (see [`OBJECTIVES`]).
@@ -180,6 +183,13 @@ impl Objective {
                     return Err(bad("expected LO < HI"));
                 }
                 Ok(Objective::MinSuppression(a, b))
+            }
+            ["locked-noise", a, b] => {
+                let (a, b) = (num(a)?, num(b)?);
+                if a >= b {
+                    return Err(bad("expected LO < HI"));
+                }
+                Ok(Objective::LockedNoise(a, b))
             }
             ["min-pm"] => Ok(Objective::MinPm),
             ["lower-pm"] => Ok(Objective::LowerPm),
@@ -201,6 +211,8 @@ impl Objective {
             Objective::Enhancement => m.max_enhancement_db.map(|x| -x),
             Objective::Pulling => m.pulling_hz.map(|x| -x / 1e6),
             Objective::UpperUgf(f) => m.upper_ugf_hz.map(|u| -(u / f).ln().abs()),
+            // Needs the loop: Problem::evaluate computes it.
+            Objective::LockedNoise(..) => None,
         };
         v.filter(|x| !x.is_nan()).unwrap_or(f64::NEG_INFINITY)
     }
@@ -310,10 +322,16 @@ impl Problem {
                 }
             })
             .sum();
+        let objective = match self.objective {
+            Objective::LockedNoise(lo, hi) => {
+                -worst_locked_noise(&lp, &sys.budget_inputs(), (lo, hi)).0
+            }
+            _ => self.objective.value(&m),
+        };
         Point {
             values: x.to_vec(),
             violation,
-            objective: self.objective.value(&m),
+            objective,
             metrics: m,
             verdicts,
         }
@@ -421,6 +439,30 @@ impl Problem {
         simplex.sort_by(|a, b| a.1.better(&b.1));
         (simplex.swap_remove(0).1, evals)
     }
+}
+
+/// The worst predicted locked noise over `band`: `(ASD, f)`, the budget's total on 100
+/// log-spaced points per decade (both edges included).
+pub fn worst_locked_noise(
+    lp: &crate::response::Loop,
+    inputs: &crate::response::BudgetInputs,
+    band: (f64, f64),
+) -> (f64, f64) {
+    let n = ((band.1 / band.0).log10() * 100.0).ceil().max(1.0) as usize;
+    let f: Vec<f64> = (0..=n)
+        .map(|i| band.0 * (band.1 / band.0).powf(i as f64 / n as f64))
+        .collect();
+    let b = crate::response::noise_budget(lp, inputs, &f);
+    b.total
+        .iter()
+        .zip(&f)
+        .fold((f64::NEG_INFINITY, band.0), |(w, wf), (&t, &fi)| {
+            if t > w {
+                (t, fi)
+            } else {
+                (w, wf)
+            }
+        })
 }
 
 /// Runs the tuner; `progress` is called once per evaluation (from any thread).

@@ -17,6 +17,7 @@ mod filter_decimate;
 mod filter_discretise;
 mod fuzz;
 mod hardening;
+mod headline;
 mod lisa;
 mod lisa_core;
 mod lisa_sim;
