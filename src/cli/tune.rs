@@ -101,7 +101,7 @@ fn run_pareto(a: &Args, problem: &Problem, spec: &str, pb: &ProgressBar) -> anyh
             p.worst_noise.0,
             p.worst_noise.1,
             p.point.objective,
-            status(&p.point)
+            status(&p.point).replace("every requirement", "every requirement but the curves"),
         );
     }
     for c in &f.conflicts {

@@ -54,6 +54,17 @@ impl Sweep {
         Ok(Sweep { limit, values })
     }
 
+    /// The metric the limit bounds, as measured at a point.
+    pub fn measured(&self, m: &crate::study::Metrics) -> Option<f64> {
+        match self.limit.as_str() {
+            "max_enhancement_db" => m.max_enhancement_db,
+            "max_pulling_hz" => m.pulling_hz,
+            "min_phase_margin_deg" => m.min_pm_deg,
+            "lower_ugf_hz.min" | "lower_ugf_hz.max" => m.lower_ugf_hz,
+            _ => m.lower_pm_deg,
+        }
+    }
+
     /// `r` with the limit set to `v`.
     pub fn apply(&self, r: &Requirements, v: f64) -> Requirements {
         let mut r = r.clone();
@@ -220,7 +231,8 @@ impl Front {
     }
 
     /// The figure: worst locked noise over the band against the limit (feasible points
-    /// filled, others red), the floor and the curve's level; below, the objective.
+    /// blue, others red), the floor and the curve's level; below, the limited quantity
+    /// each point reached.
     pub fn figure(&self, objective: &str) -> Figure {
         let xs: Vec<f64> = self.points.iter().map(|p| p.limit).collect();
         let ys: Vec<f64> = self.points.iter().map(|p| p.worst_noise.0).collect();
@@ -260,15 +272,26 @@ impl Front {
                 format!("{} ({:.0})", c.name, c.limit),
             );
         }
-        let os: Vec<f64> = self.points.iter().map(|p| p.point.objective).collect();
+        // Below: the limited quantity each point reached against its limit (on the dashed
+        // line: the limit is what stops the tuner).
+        let reached: Vec<f64> = self
+            .points
+            .iter()
+            .map(|p| self.sweep.measured(&p.point.metrics).unwrap_or(f64::NAN))
+            .collect();
         let bottom = Panel::new(
             Axis::linear(self.sweep.limit.clone()),
-            Axis::linear(format!("Objective {objective}")),
+            Axis::linear(format!("{} reached", self.sweep.limit)),
         )
-        .series(Series::line(objective, &xs, &os).color(PALETTE[1]));
+        .series(Series::points("best found", &xs, &reached).color(PALETTE[1]))
+        .series(
+            Series::line("= limit", &xs, &xs)
+                .color(Color::BLACK)
+                .dashed(),
+        );
         Figure::new(format!(
-            "Pareto front: {} against {}",
-            objective, self.sweep.limit
+            "Pareto front ({objective}): worst locked noise against {}",
+            self.sweep.limit
         ))
         .size(900, 900)
         .share_x()
