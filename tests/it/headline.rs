@@ -369,3 +369,53 @@ fn hifi_600_s_locked_noise_against_the_prediction() {
         hi2[0]
     );
 }
+
+/// `tune --pareto`'s front (library): every point's worst locked noise at or above the floor
+/// (the closed-form bound for any controller), a relaxed limit never worse than a tighter
+/// one (continuation), the limit respected, the figure clean, bad limits named.
+#[test]
+fn pareto_front_respects_the_floor_and_its_limits() {
+    use armlock::study::pareto::{front, Sweep};
+    use armlock::study::tune::{Free, Objective, Problem};
+    let design = Design::load("grace-fo").unwrap();
+    let text = "[requirements]\nstable = true\nmax_enhancement_db = 6.0\n\
+                [[requirements.curves]]\nname = \"n100\"\nlevel = 100.0\ncorner_hz = 0.0\npower = 1.0\nexponent = 1.0\nband_hz = [1.0, 100.0]\n";
+    let p = Problem {
+        free: vec![Free::parse("stages.G0.k=1:10", &design).unwrap()],
+        design,
+        requirements: Requirements::from_toml_str(text, "req.toml").unwrap(),
+        objective: Objective::parse("locked-noise:1:100").unwrap(),
+        settings: MetricSettings::without_pulling(),
+        starts: 2,
+        max_evals: 30,
+        seed: 1,
+    };
+    let sweep = Sweep::parse("max_enhancement_db=4,6,9").unwrap();
+    let f = front(&p, &sweep, &|| {}).unwrap();
+    let floor = f.conflicts[0].floor;
+    assert!(floor > 100.0, "{floor}");
+    let mut last = f64::INFINITY;
+    for q in &f.points {
+        assert!(q.worst_noise.0 >= floor * (1.0 - 1e-9), "{q:?}");
+        if q.feasible {
+            assert!(q.point.metrics.max_enhancement_db.unwrap() <= q.limit + 1e-9);
+            assert!(
+                q.worst_noise.0 <= last * (1.0 + 1e-12),
+                "{} after {last}",
+                q.worst_noise.0
+            );
+            last = q.worst_noise.0;
+        }
+        assert!(!q.meets_all);
+    }
+    assert!(f.figure("locked-noise:1:100").check().unwrap().is_empty());
+    let e = Sweep::parse("max_gain=1,2").unwrap_err().to_string();
+    assert!(
+        e.contains("max_gain") && e.contains("max_enhancement_db"),
+        "{e}"
+    );
+    assert!(Sweep::parse("max_pulling_hz=1,x")
+        .unwrap_err()
+        .to_string()
+        .contains("`x`"));
+}
