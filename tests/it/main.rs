@@ -22,6 +22,7 @@ mod full_disk;
 mod fuzz;
 mod fuzz_asd;
 mod hardening;
+mod headline;
 mod lisa;
 mod lisa_core;
 mod lisa_e;
