@@ -49,8 +49,8 @@ pub fn locked_noise_floor(sys: &System, f: &[f64]) -> Floor {
         let s = Complex64::new(0.0, 2.0 * PI * fi);
         let gr = 2.0 * PI * inputs.repeater_ugf_hz / s;
         let act = 1.0 / (1.0 + s / (2.0 * PI * inputs.actuator_pole_hz));
-        let a = inputs.laser.map_or(0.0, |l| l.asd(fi));
-        let shot = inputs.shot.map_or(0.0, |l| l.asd(fi));
+        let a = inputs.level("laser").map_or(0.0, |l| l.asd(fi));
+        let shot = inputs.level("shot").map_or(0.0, |l| l.asd(fi));
         let r = (1.0 / (1.0 + gr * act)).norm() * a;
         let sr = (gr * act / (1.0 + gr * act)).norm() * shot;
         let t = 2.0 * (PI * fi * tau).sin().abs();

@@ -332,13 +332,15 @@ pub fn predicted_asd(sys: &System, model: Model, f: &[f64]) -> Vec<f64> {
         Model::Econ => match sys.econ_loop() {
             Some(lp) => {
                 let b = crate::response::budget::noise_budget(&lp, &inputs, f);
-                b.master_laser
+                b.curve("master_laser")
                     .iter()
-                    .zip(&b.master_shot)
+                    .zip(b.curve("master_shot"))
                     .map(|(a, s)| a.hypot(*s))
                     .collect()
             }
             None => vec![f64::NAN; f.len()],
         },
+        // (the two-arm prediction is the model's own, `sim::two_arm::TwoArm::predicted_asd`)
+        Model::TwoArm => vec![f64::NAN; f.len()],
     }
 }

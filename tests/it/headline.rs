@@ -62,7 +62,7 @@ fn floor_is_the_closed_form_and_below_every_controller() {
                 let p = lp.point(fi);
                 // C from this controller's budget: the non-master-laser terms over |G/(1+L)|,
                 // times |G|/|L| = 1/|T|.
-                let rest = (b.total[i].powi(2) - b.master_laser[i].powi(2))
+                let rest = (b.total[i].powi(2) - b.curve("master_laser")[i].powi(2))
                     .max(0.0)
                     .sqrt();
                 let c = rest / (p.controller_closed.norm() * (2.0 * (PI * fi * 1.8e-3).sin()));
