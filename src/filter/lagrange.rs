@@ -105,6 +105,31 @@ impl Lagrange {
     }
 }
 
+/// A read position of a [`LagrangeDelay`] with its cached weights ([`LagrangeDelay::tap`]).
+#[derive(Debug, Clone)]
+pub struct Tap {
+    w: [f64; MAX_POINTS],
+    int: usize,
+    delay: f64,
+}
+
+impl Tap {
+    /// The delay it reads (samples, after clamping).
+    pub fn delay(&self) -> f64 {
+        self.delay
+    }
+}
+
+/// Splits a delay `d` (samples back from the newest) as `-d = -int + mu`, `0 <= mu < 1`.
+fn split(d: f64) -> (usize, f64) {
+    let fl = d.floor();
+    if fl == d {
+        (d as usize, 0.0)
+    } else {
+        (fl as usize + 1, 1.0 - (d - fl))
+    }
+}
+
 /// A long delay line with fractional read-out: a ring buffer (power-of-two length, allocated
 /// once) of the pushed samples, read at any delay in `[h, max_delay]` samples by
 /// [`Lagrange`] interpolation.
@@ -181,31 +206,49 @@ impl LagrangeDelay {
         let h = self.lagrange.half() as f64;
         let d = delay.clamp(h, self.max_delay);
         if d != self.cached_delay {
-            // Position relative to the newest sample: -d = -(int) + mu with 0 <= mu < 1.
-            let fl = d.floor();
-            let (int, mu) = if fl == d {
-                (d as usize, 0.0)
-            } else {
-                (fl as usize + 1, 1.0 - (d - fl))
-            };
+            let (int, mu) = split(d);
             self.lagrange.weights(mu, &mut self.w);
             self.cached_delay = d;
             self.cached_int = int;
         }
     }
 
+    /// A fixed read position `delay` samples back (clamped to `[h, max_delay]`) with its
+    /// weights, for reading one line at several delays ([`Self::read_tap`]): two arms
+    /// carrying the same laser share one line.
+    pub fn tap(&self, delay: f64) -> Tap {
+        let h = self.lagrange.half() as f64;
+        let d = delay.clamp(h, self.max_delay);
+        let (int, mu) = split(d);
+        let mut w = [0.0; MAX_POINTS];
+        self.lagrange.weights(mu, &mut w);
+        Tap { w, int, delay: d }
+    }
+
+    /// The value at `tap` (made by [`Self::tap`] of this line, or of one as long).
+    #[inline]
+    pub fn read_tap(&self, tap: &Tap) -> f64 {
+        self.dot(&tap.w, tap.int)
+    }
+
     /// The value at the delay set by [`Self::set_delay`].
     #[inline]
     pub fn read_cached(&self) -> f64 {
+        self.dot(&self.w, self.cached_int)
+    }
+
+    /// The weighted sum of the `N + 1` points around `int` samples back.
+    #[inline(always)]
+    fn dot(&self, w: &[f64; MAX_POINTS], int: usize) -> f64 {
         let h = self.lagrange.half();
         let n = self.lagrange.order() + 1;
         // i0 = newest - int; the first point is i0 - (h - 1).
         let newest = self.head.wrapping_sub(1);
-        let first = newest.wrapping_sub(self.cached_int + h - 1) & self.mask;
+        let first = newest.wrapping_sub(int + h - 1) & self.mask;
         let x = &self.buf[first..first + n];
         // Four partial sums (n = N + 1 is even; order 31 gives 8 chunks of 4).
         let mut acc = [0.0; 4];
-        let (wc, xc) = (self.w[..n].chunks_exact(4), x.chunks_exact(4));
+        let (wc, xc) = (w[..n].chunks_exact(4), x.chunks_exact(4));
         let (wr, xr) = (wc.remainder(), xc.remainder());
         for (w4, x4) in wc.zip(xc) {
             for k in 0..4 {

@@ -48,7 +48,7 @@ mod spline;
 pub use decimate::{Decimator, DecimatorState};
 pub use digital::{DigitalFilter, DigitalFilterState};
 pub use fir::{bessel_i0, bessel_i0e, kaiser_beta, kaiser_lowpass, kaiser_order, Fir, KaiserTaper};
-pub use lagrange::{Lagrange, LagrangeDelay};
+pub use lagrange::{Lagrange, LagrangeDelay, Tap};
 pub use spline::CubicSpline;
 
 use crate::lti::Lti;

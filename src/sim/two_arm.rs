@@ -28,7 +28,9 @@ pub use super::two_arm_input::{
     arm_doppler, read_csv, ArmDopplerInput, TwoArmSpec, MAX_ROUND_TRIP_SAMPLES,
 };
 use super::SimModel;
-use crate::filter::{DigitalFilter, DigitalFilterState, Lagrange, LagrangeDelay, Method, Process};
+use crate::filter::{
+    DigitalFilter, DigitalFilterState, Lagrange, LagrangeDelay, Method, Process, Tap,
+};
 use crate::lti::Lti;
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::sensor::{AnySensor, TwoArmLoop};
@@ -141,8 +143,10 @@ pub struct TwoArmState {
     g: DigitalFilterState,
     hp: DigitalFilterState,
     hm: DigitalFilterState,
-    /// The master light on its round trip along arm 13 and arm 12.
-    arm: [LagrangeDelay; 2],
+    /// The master light on its round trips (both arms carry the same laser: one line).
+    line: LagrangeDelay,
+    /// Where arm 13 and arm 12 read it (their round trips).
+    arm: [Tap; 2],
     /// Past commands (ring, power-of-two length).
     cmd: Vec<f64>,
     n: u64,
@@ -285,18 +289,16 @@ impl SimModel<NCHAN> for TwoArm {
     const CHANNELS: ChannelSet<NCHAN> = TWO_ARM_CHANNELS;
 
     fn state(&self, seed: u64) -> TwoArmState {
-        let line = |d: f64| {
-            let mut l = LagrangeDelay::new(self.lagrange.clone(), d + 1.0)
-                .expect("round trips were validated to exceed the interpolator's half width");
-            l.set_delay(d);
-            l
-        };
+        let [d13, d12] = self.round_trip;
+        let line = LagrangeDelay::new(self.lagrange.clone(), d13.max(d12) + 1.0)
+            .expect("round trips were validated to exceed the interpolator's half width");
         let rng = |k| stream_rng(seed, k);
         TwoArmState {
             g: self.g.state(),
             hp: self.hp.state(),
             hm: self.hm.state(),
-            arm: [line(self.round_trip[0]), line(self.round_trip[1])],
+            arm: [line.tap(d13), line.tap(d12)],
+            line,
             cmd: vec![0.0; self.cmd_mask + 1],
             n: 0,
             hold: None,
@@ -335,10 +337,9 @@ impl SimModel<NCHAN> for TwoArm {
         let c_k = st.cmd[ni.wrapping_sub(self.delay_int) & m];
         let c_k1 = st.cmd[ni.wrapping_sub(self.delay_int + 1) & m];
         let nu = nf + ((1.0 - self.delay_frac) * c_k + self.delay_frac * c_k1);
-        st.arm[0].push(nu);
-        st.arm[1].push(nu);
-        let beat13 = nu - st.arm[0].read_cached() - d13 + shot[0];
-        let beat12 = nu - st.arm[1].read_cached() - d12 + shot[1];
+        st.line.push(nu);
+        let beat13 = nu - st.line.read_tap(&st.arm[0]) - d13 + shot[0];
+        let beat12 = nu - st.line.read_tap(&st.arm[1]) - d12 + shot[1];
         let (sensor, cmd) = if CLOSED {
             let h = match st.hold {
                 Some(h) => h,

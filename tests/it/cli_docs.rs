@@ -166,6 +166,9 @@ const OTHER_TOOLS: &[&str] = &[
     "--workflow-profile",
     "--features",
     "--target",
+    // the test harness's own (`cargo test ... -- --ignored --nocapture`)
+    "--ignored",
+    "--nocapture",
 ];
 
 fn docs() -> Vec<(String, String)> {
