@@ -68,7 +68,7 @@ fn model_alone(b: Bencher, model: Model, duration_s: f64) {
 /// What `armlock simulate --save-rate 10` runs: the model into a `RunWriter<Decimate>`.
 fn written_10hz(b: Bencher, model: Model, duration_s: f64) {
     let s = sim(model, duration_s);
-    let fs = s.config().fs;
+    let fs = s.config().sample_rate_hz;
     let dir = tempfile::tempdir().unwrap();
     b.counter(ItemsCount::new(s.config().samples())).bench(|| {
         let info = RunInfo {

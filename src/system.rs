@@ -19,7 +19,7 @@
 //! let tau = sys.arms[0].round_trip_s;
 //! assert!(lp.open_loop(1.0 / tau).norm() < 1e-6 * sys.controller.eval_hz(1.0 / tau).norm());
 //! let cfg = sys.sim_config(Model::Econ, 1.0, 7).unwrap();
-//! assert_eq!(cfg.fs, sys.sample_rate_hz(Model::Econ));
+//! assert_eq!(cfg.sample_rate_hz, sys.sample_rate_hz(Model::Econ));
 //! ```
 
 use crate::design::{Design, EconArm, Noise, SimSettings};
@@ -287,7 +287,7 @@ impl System {
         Ok(SimConfig {
             model,
             design_name: self.design.name.clone(),
-            fs: self.sample_rate_hz(model),
+            sample_rate_hz: self.sample_rate_hz(model),
             duration_s,
             seed,
             lock_time_s: self.sim.lock_time_s,

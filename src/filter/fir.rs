@@ -186,7 +186,7 @@ pub struct Fir {
     /// Coefficients (symmetric).
     pub taps: Vec<f64>,
     /// Sample rate (Hz).
-    pub fs: f64,
+    pub sample_rate_hz: f64,
     /// Design -6 dB frequency (Hz).
     pub cutoff_hz: f64,
 }
@@ -244,7 +244,7 @@ impl Fir {
         }
         Fir {
             taps,
-            fs,
+            sample_rate_hz: fs,
             cutoff_hz: fd,
         }
     }
@@ -256,7 +256,7 @@ impl Fir {
 
     /// Complex response at `f` Hz (from the coefficients, delay included).
     pub fn response(&self, f: f64) -> num_complex::Complex64 {
-        let w = -2.0 * std::f64::consts::PI * f / self.fs;
+        let w = -2.0 * std::f64::consts::PI * f / self.sample_rate_hz;
         self.taps
             .iter()
             .enumerate()
@@ -267,7 +267,7 @@ impl Fir {
     /// Zero-phase amplitude at `f` Hz (the response with the group delay removed; real for a
     /// symmetric filter, may be negative in the stop band).
     pub fn amplitude(&self, f: f64) -> f64 {
-        let w = 2.0 * std::f64::consts::PI * f / self.fs;
+        let w = 2.0 * std::f64::consts::PI * f / self.sample_rate_hz;
         let c = self.delay_samples();
         self.taps
             .iter()

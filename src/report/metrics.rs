@@ -398,8 +398,9 @@ pub fn numbers(s: &SimResults, sp: &Spectra, fr: &FreqResults) -> SimNumbers {
         econ_over_hifi: ((acc / nb.max(1) as f64).exp(), nb),
         slowdown_hifi: s.hifi_fast.wall_s / s.hifi_fast.simulated_s(),
         slowdown_econ: e.wall_s / e.simulated_s(),
-        hifi_samples_per_s: s.hifi_fast.simulated_s() * s.hifi_fast.fs / s.hifi_fast.wall_s,
-        econ_samples_per_s: e.simulated_s() * e.fs / e.wall_s,
+        hifi_samples_per_s: s.hifi_fast.simulated_s() * s.hifi_fast.sample_rate_hz
+            / s.hifi_fast.wall_s,
+        econ_samples_per_s: e.simulated_s() * e.sample_rate_hz / e.wall_s,
         econ_lock_transient_hz: lock_transient(e),
         pulling_half_pp_hz: 0.5 * (mx - mn),
         pulling_rms_hz: rms,

@@ -300,7 +300,7 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
                 r.name,
                 r.model.name(),
                 fmt_num(r.simulated_s()),
-                fmt_num(r.fs),
+                fmt_num(r.sample_rate_hz),
                 fmt_num(r.saved_rate_hz),
                 outcome_words(&r.outcome),
                 fmt_num(r.wall_s)

@@ -79,7 +79,7 @@ pub struct RunResult {
     /// Design name.
     pub design: String,
     /// Simulation rate (Hz).
-    pub fs: f64,
+    pub sample_rate_hz: f64,
     /// Rate of the saved series (Hz).
     pub saved_rate_hz: f64,
     /// Requested duration (s).
@@ -156,7 +156,7 @@ pub fn run_recorded(
 ) -> Result<RunResult> {
     let t0 = Instant::now();
     let sim = Simulation::new(cfg)?;
-    let saver = Saver::new(cfg.fs, saved_rate_hz)?;
+    let saver = Saver::new(cfg.sample_rate_hz, saved_rate_hz)?;
     let (doppler, start_s) = match &cfg.doppler {
         DopplerInput::Series { series, start_s } => {
             (format!("{} from {} s", series.source, start_s), *start_s)
@@ -171,7 +171,7 @@ pub fn run_recorded(
         design: DesignInfo::of(design),
         model: cfg.model.name().to_string(),
         seed: cfg.seed,
-        sample_rate_hz: cfg.fs,
+        sample_rate_hz: cfg.sample_rate_hz,
         duration_requested_s: cfg.duration_s,
         doppler: DopplerInfo {
             source: doppler.clone(),
@@ -195,7 +195,7 @@ pub fn run_recorded(
         name: name.to_string(),
         model: cfg.model,
         design: cfg.design_name.clone(),
-        fs: cfg.fs,
+        sample_rate_hz: cfg.sample_rate_hz,
         saved_rate_hz: manifest.save_rate_hz,
         duration_s: cfg.duration_s,
         seed: cfg.seed,

@@ -140,7 +140,7 @@ pub fn pulling_figure(s: &SimResults) -> Result<Figure> {
         "pulling",
         format!(
             "Master laser frequency, free-running and arm-locked (same seed), economized model at {} Hz saved at {} Hz; Doppler: {}.",
-            fmt_num(r.fs),
+            fmt_num(r.sample_rate_hz),
             fmt_num(r.saved_rate_hz),
             r.doppler
         ),

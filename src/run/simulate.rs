@@ -229,12 +229,16 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
         SaveRate::Auto if model == Model::Hifi && duration <= 10.0 => None,
         SaveRate::Auto => Some(10.0),
     };
-    let saver = Saver::new(cfg.fs, save_rate_hz)?;
-    check_duration(duration, &saver, cfg.fs, cfg.lock_time_s)?;
+    let saver = Saver::new(cfg.sample_rate_hz, save_rate_hz)?;
+    check_duration(duration, &saver, cfg.sample_rate_hz, cfg.lock_time_s)?;
     let absent = crate::sim::model_entry(model).absent;
     let saved_cols = crate::sim::sink::NCHAN - absent.len() + 1;
-    let bytes = estimate_bytes(duration, saver.rate_out(cfg.fs), saved_cols, req.csv)
-        * req.seeds.list().len() as f64;
+    let bytes = estimate_bytes(
+        duration,
+        saver.rate_out(cfg.sample_rate_hz),
+        saved_cols,
+        req.csv,
+    ) * req.seeds.list().len() as f64;
     if bytes > SIZE_LIMIT_BYTES && !req.force {
         return Err(Error::input(
             "--save-rate",
@@ -252,7 +256,7 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
         design: DesignInfo::of(&design),
         model: model.name().to_string(),
         seed: first_seed,
-        sample_rate_hz: cfg.fs,
+        sample_rate_hz: cfg.sample_rate_hz,
         duration_requested_s: duration,
         doppler: DopplerInfo {
             source: doppler_source,

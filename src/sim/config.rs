@@ -101,7 +101,7 @@ pub struct SimConfig {
     /// Design name, for manifests.
     pub design_name: String,
     /// Sample rate (Hz): 100 kHz (hifi) or 4 kHz (econ) by default.
-    pub fs: f64,
+    pub sample_rate_hz: f64,
     /// Simulated time (s).
     pub duration_s: f64,
     pub seed: u64,
@@ -148,7 +148,7 @@ impl SimConfig {
         SimConfig {
             model,
             design_name: String::new(),
-            fs: match model {
+            sample_rate_hz: match model {
                 Model::Hifi | Model::TwoArm => sim.hifi_rate_hz,
                 Model::Econ => sim.econ_rate_hz,
             },
@@ -178,12 +178,12 @@ impl SimConfig {
 
     /// Number of samples in the run.
     pub fn samples(&self) -> u64 {
-        (self.duration_s * self.fs).round() as u64
+        (self.duration_s * self.sample_rate_hz).round() as u64
     }
 
     /// One-way delay in whole samples; an error unless `tau_s / 2 * fs` is a whole number.
     pub fn delay_samples(&self) -> Result<usize> {
-        let x = 0.5 * self.tau_s * self.fs;
+        let x = 0.5 * self.tau_s * self.sample_rate_hz;
         let n = x.round();
         if !(n >= 1.0 && (x - n).abs() < 1e-6 * n.max(1.0)) {
             return Err(Error::input(
@@ -192,7 +192,7 @@ impl SimConfig {
                     "the one-way delay tau/2 = {} s is {x} samples at {} Hz; the high-fidelity \
                      model needs a whole number of at least one",
                     0.5 * self.tau_s,
-                    self.fs
+                    self.sample_rate_hz
                 ),
             ));
         }
@@ -203,7 +203,10 @@ impl SimConfig {
     pub fn lock_sample(&self) -> u64 {
         let n = self.samples();
         if self.lock_time_s.is_finite() {
-            ((self.lock_time_s * self.fs - 1e-9).ceil().max(0.0) as u64).min(n)
+            ((self.lock_time_s * self.sample_rate_hz - 1e-9)
+                .ceil()
+                .max(0.0) as u64)
+                .min(n)
         } else {
             n
         }
@@ -213,10 +216,13 @@ impl SimConfig {
     /// length: at most [`MAX_RUN_SAMPLES`] samples.
     pub fn validate(&self) -> Result<()> {
         let bad = |k: &str, m: String| Err(Error::input(format!("simulation: {k}"), m));
-        if !(self.fs.is_finite() && self.fs > 0.0) {
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
             return bad(
                 "fs",
-                format!("expected a positive sample rate, got {}", self.fs),
+                format!(
+                    "expected a positive sample rate, got {}",
+                    self.sample_rate_hz
+                ),
             );
         }
         if !(self.duration_s.is_finite() && self.duration_s >= 0.0) {
@@ -225,15 +231,15 @@ impl SimConfig {
                 format!("expected a duration >= 0 s, got {}", self.duration_s),
             );
         }
-        if self.duration_s * self.fs > MAX_RUN_SAMPLES {
+        if self.duration_s * self.sample_rate_hz > MAX_RUN_SAMPLES {
             return bad(
                 "duration_s",
                 format!(
                     "{:e} s at {} Hz is {:e} samples, more than the {MAX_RUN_SAMPLES:e} a run may \
                      have: use a shorter --duration",
                     self.duration_s,
-                    self.fs,
-                    self.duration_s * self.fs
+                    self.sample_rate_hz,
+                    self.duration_s * self.sample_rate_hz
                 ),
             );
         }
@@ -284,7 +290,7 @@ impl SimConfig {
         }
         if self.model == Model::TwoArm {
             match &self.two_arm {
-                Some(t) => t.validate(self.fs, self.duration_s)?,
+                Some(t) => t.validate(self.sample_rate_hz, self.duration_s)?,
                 None => {
                     return bad(
                         "two_arm",

@@ -43,19 +43,19 @@ pub struct EconState {
 }
 
 impl Econ {
-    /// Discretises the filters of `cfg` at `cfg.fs`.
+    /// Discretises the filters of `cfg` at `cfg.sample_rate_hz`.
     pub fn new(cfg: &SimConfig) -> Result<Self> {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
-        let gm = DigitalFilter::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
-        let arm = DigitalFilter::from_lti(&cfg.arm, cfg.fs, Method::Bilinear)?;
+        let gm = DigitalFilter::from_lti(&cfg.controller, cfg.sample_rate_hz, Method::Bilinear)?;
+        let arm = DigitalFilter::from_lti(&cfg.arm, cfg.sample_rate_hz, Method::Bilinear)?;
         let (gm, arm) = (Block::new(gm), Block::new(arm));
         let (dg, dt) = (gm.d, arm.d);
         let inv = 1.0 / (1.0 + dg * dt);
         let kappa = dt * inv;
         Ok(Econ {
-            laser: cfg.laser_noise.at_rate(cfg.fs)?,
-            shot: cfg.shot_noise.at_rate(cfg.fs)?,
+            laser: cfg.laser_noise.at_rate(cfg.sample_rate_hz)?,
+            shot: cfg.shot_noise.at_rate(cfg.sample_rate_hz)?,
             on: cfg.sources,
             dg,
             inv,

@@ -64,21 +64,25 @@ pub struct HifiState {
 }
 
 impl Hifi {
-    /// Discretises the filters of `cfg` at `cfg.fs`.
+    /// Discretises the filters of `cfg` at `cfg.sample_rate_hz`.
     pub fn new(cfg: &SimConfig) -> Result<Self> {
         // Plain bilinear: measured 1.7x (hifi) and 2.9x (econ) closer to the continuous loop
         // up to the upper UGF than prewarping every corner (notes/closing-sim.md).
-        let gm = DigitalFilter::from_lti(&cfg.controller, cfg.fs, Method::Bilinear)?;
+        let gm = DigitalFilter::from_lti(&cfg.controller, cfg.sample_rate_hz, Method::Bilinear)?;
         // Plain bilinear: keeps the in-band gain of 2 pi 35e3 / s exactly (docs/model.md 4).
-        let gr = DigitalFilter::from_lti(&cfg.repeater_controller, cfg.fs, Method::Bilinear)?;
-        let act = DigitalFilter::from_lti(&cfg.actuator, cfg.fs, Method::Bilinear)?;
+        let gr = DigitalFilter::from_lti(
+            &cfg.repeater_controller,
+            cfg.sample_rate_hz,
+            Method::Bilinear,
+        )?;
+        let act = DigitalFilter::from_lti(&cfg.actuator, cfg.sample_rate_hz, Method::Bilinear)?;
         let (gm, gr, act) = (Block::new(gm), Block::new(gr), Block::new(act));
         let (da, dgm, dgr) = (act.d, gm.d, gr.d);
         Ok(Hifi {
             delay: cfg.delay_samples()?,
-            fs: cfg.fs,
-            laser: cfg.laser_noise.at_rate(cfg.fs)?,
-            shot: cfg.shot_noise.at_rate(cfg.fs)?,
+            fs: cfg.sample_rate_hz,
+            laser: cfg.laser_noise.at_rate(cfg.sample_rate_hz)?,
+            shot: cfg.shot_noise.at_rate(cfg.sample_rate_hz)?,
             on: cfg.sources,
             da,
             dgm,

@@ -174,7 +174,7 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Validates `cfg` and discretises every filter at `cfg.fs`.
+    /// Validates `cfg` and discretises every filter at `cfg.sample_rate_hz`.
     pub fn new(cfg: &SimConfig) -> Result<Self> {
         cfg.validate()?;
         Ok(Simulation {
@@ -259,7 +259,7 @@ pub fn drive<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
     let total = cfg.samples();
     let lock = cfg.lock_sample();
     let guard = cfg.guard_hz;
-    let fs = cfg.fs;
+    let fs = cfg.sample_rate_hz;
     let mut st = model.state(seed);
     let mut dop = DopplerCursor::new(&cfg.doppler, fs);
     let mut hold = 0.0;

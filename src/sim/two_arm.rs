@@ -168,8 +168,8 @@ impl TwoArm {
             )
         })?;
         let (hp, hm) = sensor_filters(&spec.sensor);
-        let bil = |l: &Lti| DigitalFilter::from_lti(l, cfg.fs, Method::Bilinear);
-        let d = spec.loop_delay_samples(cfg.fs);
+        let bil = |l: &Lti| DigitalFilter::from_lti(l, cfg.sample_rate_hz, Method::Bilinear);
+        let d = spec.loop_delay_samples(cfg.sample_rate_hz);
         let delay_int = d.floor() as usize;
         let cmd_len = (delay_int + 2).next_power_of_two();
         let lagrange = Lagrange::new(ARM_LAGRANGE_ORDER)?;
@@ -178,14 +178,17 @@ impl TwoArm {
             g: bil(&cfg.controller)?,
             hp: bil(&hp)?,
             hm: bil(&hm)?,
-            fs: cfg.fs,
-            round_trip: [2.0 * a.tau_13 * cfg.fs, 2.0 * a.tau_12 * cfg.fs],
+            fs: cfg.sample_rate_hz,
+            round_trip: [
+                2.0 * a.tau_13 * cfg.sample_rate_hz,
+                2.0 * a.tau_12 * cfg.sample_rate_hz,
+            ],
             delay_int,
             delay_frac: d - d.floor(),
             cmd_mask: cmd_len - 1,
             lagrange,
-            laser: cfg.laser_noise.at_rate(cfg.fs)?,
-            shot: cfg.shot_noise.at_rate(cfg.fs)?,
+            laser: cfg.laser_noise.at_rate(cfg.sample_rate_hz)?,
+            shot: cfg.shot_noise.at_rate(cfg.sample_rate_hz)?,
             on: cfg.sources,
             doppler: spec.doppler.clone(),
             continuous: TwoArmLoop::new(

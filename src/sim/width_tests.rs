@@ -51,15 +51,17 @@ fn read(dir: &std::path::Path, name: &str) -> Vec<f64> {
 #[test]
 fn three_channel_model_runs_through_decimator_and_writer() {
     let cfg = config(30.0);
-    let model = Tones { fs: cfg.fs };
+    let model = Tones {
+        fs: cfg.sample_rate_hz,
+    };
     let dir = tempfile::tempdir().unwrap();
     let info = RunInfo {
         model: "tones".into(),
-        sample_rate_hz: cfg.fs,
+        sample_rate_hz: cfg.sample_rate_hz,
         duration_requested_s: cfg.duration_s,
         ..Default::default()
     };
-    let down = Decimate::<3>::with_width(cfg.fs, 10.0).unwrap();
+    let down = Decimate::<3>::with_width(cfg.sample_rate_hz, 10.0).unwrap();
     let delay = Downsample::<3>::delay_s(&down);
     let mut w = RunWriter::create_for(
         dir.path(),
@@ -74,7 +76,7 @@ fn three_channel_model_runs_through_decimator_and_writer() {
     let m = w.finish(&r).unwrap();
     let names: Vec<&str> = m.channels.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["t", "one", "tone", "doppler_in"]);
-    let n_out = (cfg.samples() as f64 * 10.0 / cfg.fs) as usize;
+    let n_out = (cfg.samples() as f64 * 10.0 / cfg.sample_rate_hz) as usize;
     assert_eq!(m.samples_saved as usize, n_out);
     let (t, one, tone) = (
         read(dir.path(), "t"),
@@ -84,7 +86,7 @@ fn three_channel_model_runs_through_decimator_and_writer() {
     assert_eq!(t.len(), n_out);
     // Timing: outputs at the last input of each period, less the group delay.
     for (k, &tk) in t.iter().enumerate() {
-        let want = ((k + 1) as f64 * cfg.fs / 10.0 - 1.0) / cfg.fs - delay;
+        let want = ((k + 1) as f64 * cfg.sample_rate_hz / 10.0 - 1.0) / cfg.sample_rate_hz - delay;
         assert!((tk - want).abs() < 1e-9, "{k}: {tk} {want}");
     }
     // Once the filters are full (the symmetric impulse response spans twice the delay, so
@@ -99,7 +101,7 @@ fn three_channel_model_runs_through_decimator_and_writer() {
     }
     // The same frames, padded to the 8-wide path (AVX2 where available), give the same
     // bits: the widths share no code path but the per-channel arithmetic.
-    let mut wide = Decimate::new(cfg.fs, 10.0).unwrap();
+    let mut wide = Decimate::new(cfg.sample_rate_hz, 10.0).unwrap();
     let mut st = model.state(1);
     let mut k = 0;
     for _ in 0..cfg.samples() {
@@ -119,7 +121,9 @@ fn three_channel_model_runs_through_decimator_and_writer() {
 fn guarded_channel_of_another_width_stops_the_run() {
     let mut cfg = config(1.0);
     cfg.guard_hz = 0.5;
-    let model = Tones { fs: cfg.fs };
+    let model = Tones {
+        fs: cfg.sample_rate_hz,
+    };
     let mut sink = super::sink::VecSink::<3>::default();
     let r = drive(&model, &cfg, 1, &mut sink, Control::default()).unwrap();
     assert_eq!(

@@ -418,7 +418,7 @@ pub fn lpsd(x: &[f64], fs: f64, cfg: &LpsdConfig) -> Result<Spectrum> {
         resolution_hz: plan.iter().map(|b| b.r).collect(),
         segment_len: plan.iter().map(|b| b.l).collect(),
         enbw_bins,
-        fs,
+        sample_rate_hz: fs,
         window: cfg.window,
         detrend: cfg.detrend,
         overlap: olap,

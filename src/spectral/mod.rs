@@ -115,7 +115,7 @@ pub struct Spectrum {
     /// Equivalent noise bandwidth of the window in bins (`L S2 / S1^2`; Hann 1.5).
     pub enbw_bins: f64,
     /// Sample rate, Hz.
-    pub fs: f64,
+    pub sample_rate_hz: f64,
     /// Window used.
     pub window: Window,
     /// Detrending used.

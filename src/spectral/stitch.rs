@@ -106,7 +106,7 @@ pub fn valid_band(s: &Spectrum, cfg: &StitchConfig) -> Option<Band> {
     let fmin = s.f.iter().cloned().find(|&f| f > 0.0)?;
     Some(Band {
         lo_hz: cfg.low_factor * fmin,
-        hi_hz: cfg.high_fraction * s.fs / 2.0,
+        hi_hz: cfg.high_fraction * s.sample_rate_hz / 2.0,
     })
 }
 

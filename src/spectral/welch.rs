@@ -204,7 +204,7 @@ impl WelchPlanner {
             resolution_hz: vec![df; nf],
             segment_len: vec![l; nf],
             enbw_bins: sums.enbw_bins(),
-            fs,
+            sample_rate_hz: fs,
             window: cfg.window,
             detrend: cfg.detrend,
             overlap: noverlap as f64 / l as f64,

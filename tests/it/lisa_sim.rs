@@ -178,7 +178,7 @@ mod two_arm {
         // returns many times within the run: each beat is laser - (Lagrange-delayed laser)
         // - D_1j(t), to rounding.
         let mut cfg = lisa(80.0);
-        cfg.fs = 1e3;
+        cfg.sample_rate_hz = 1e3;
         cfg.lock_time_s = f64::INFINITY;
         cfg.sources = Sources::MASTER_LASER;
         let spec = cfg.two_arm.as_mut().unwrap();
@@ -204,10 +204,10 @@ mod two_arm {
         .into_iter()
         .enumerate()
         {
-            let rt = 2.0 * tau * cfg.fs;
+            let rt = 2.0 * tau * cfg.sample_rate_hz;
             let beat = sink.channel(chan);
             for n in (0..laser.len()).step_by(7) {
-                let t = n as f64 / cfg.fs;
+                let t = n as f64 / cfg.sample_rate_hz;
                 let d = dop[j].at(t);
                 assert!((sink.frames[n][dchan] - d).abs() <= 4.0 * eps * d.abs());
                 let (del, mag) = delayed(&laser, n, rt);
@@ -229,7 +229,7 @@ mod two_arm {
             .run(3, &mut sink, Control::default())
             .unwrap();
         for (n, f) in sink.frames.iter().enumerate().step_by(13) {
-            let t = n as f64 / cfg.fs;
+            let t = n as f64 / cfg.sample_rate_hz;
             assert_eq!(f[ch2::BEAT_13], -dop[0].at(t));
             assert_eq!(f[ch2::BEAT_12], -dop[1].at(t));
         }
@@ -325,7 +325,7 @@ mod two_arm {
         let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
             panic!("two-arm")
         };
-        let skip = (700.0 * cfg.fs) as u64;
+        let skip = (700.0 * cfg.sample_rate_hz) as u64;
         let mut sink = Laser(Vec::with_capacity((cfg.samples() - skip) as usize), skip);
         let t0 = Instant::now();
         let out = sim.run(1, &mut sink, Control::default()).unwrap();
@@ -342,7 +342,7 @@ mod two_arm {
         ] {
             println!(
                 "  band {band:?}: {:?}",
-                check_band(t, &sink.0, cfg.fs, seg, band)
+                check_band(t, &sink.0, cfg.sample_rate_hz, seg, band)
             );
         }
         assert_eq!(out, Outcome::Completed);
@@ -410,7 +410,7 @@ mod two_arm {
         let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
             panic!("two-arm")
         };
-        let skip = (100.0 * cfg.fs) as u64;
+        let skip = (100.0 * cfg.sample_rate_hz) as u64;
         let mut sink = Laser(Vec::with_capacity((cfg.samples() - skip) as usize), skip);
         let t0 = Instant::now();
         let out = sim.run(5, &mut sink, Control::default()).unwrap();
@@ -426,10 +426,13 @@ mod two_arm {
             (4000.0, 4100.0),
             (10e3, 10.1e3),
         ] {
-            ratios.push((band, check_band(t, x, cfg.fs, 100_000, band)));
+            ratios.push((band, check_band(t, x, cfg.sample_rate_hz, 100_000, band)));
         }
         // The low band with 10 s segments (0.1 Hz bins).
-        ratios.push(((0.3, 1.0), check_band(t, x, cfg.fs, 1_000_000, (0.3, 1.0))));
+        ratios.push((
+            (0.3, 1.0),
+            check_band(t, x, cfg.sample_rate_hz, 1_000_000, (0.3, 1.0)),
+        ));
         println!("two-arm locked ASD, 250 s at 100 kHz in {wall:.1} s: {ratios:?}");
         // Where the loop gain is low (|G| < 1 above ~2 kHz) the start's residual dies within
         // a few round trips and the estimate is the stationary prediction, within the

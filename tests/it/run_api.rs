@@ -104,7 +104,10 @@ fn system_loops_equal_the_closed_forms_of_the_preset() {
 fn the_sim_config_is_the_system_and_a_missing_econ_controller_is_named() {
     let sys = grace();
     let cfg = sys.sim_config(Model::Econ, 3.0, 9).unwrap();
-    assert_eq!((cfg.fs, cfg.duration_s, cfg.seed), (4e3, 3.0, 9));
+    assert_eq!(
+        (cfg.sample_rate_hz, cfg.duration_s, cfg.seed),
+        (4e3, 3.0, 9)
+    );
     assert_eq!(cfg.tau_s, 1.8e-3);
     for f in [0.1, 10.0, 1e3] {
         close(
@@ -114,7 +117,10 @@ fn the_sim_config_is_the_system_and_a_missing_econ_controller_is_named() {
             "econ controller",
         );
     }
-    assert_eq!(sys.sim_config(Model::Hifi, 1.0, 0).unwrap().fs, 100e3);
+    assert_eq!(
+        sys.sim_config(Model::Hifi, 1.0, 0).unwrap().sample_rate_hz,
+        100e3
+    );
 
     let text = Design::preset("grace-fo").unwrap().source_text;
     let text = text.replace("economized_controller = \"G0 * G1^2 * G2 * G4 * G5^2\"", "");

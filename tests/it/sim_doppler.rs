@@ -52,7 +52,7 @@ fn shipped_day_lock_transient_and_series_input() {
         series: series.clone(),
         start_s: start,
     };
-    let mut w = Watch::new(cfg.fs);
+    let mut w = Watch::new(cfg.sample_rate_hz);
     let out = Simulation::new(&cfg)
         .unwrap()
         .run(1, &mut w, Control::default())
@@ -81,7 +81,7 @@ fn shipped_day_lock_transient_and_series_input() {
             series: series.clone(),
             start_s: s0,
         };
-        let mut w = Watch::new(cfg.fs);
+        let mut w = Watch::new(cfg.sample_rate_hz);
         Simulation::new(&cfg)
             .unwrap()
             .run(1, &mut w, Control::default())

@@ -78,7 +78,7 @@ fn repeater_tracks_its_incoming_light_with_the_discrete_closed_loop() {
         sim.run(0, &mut sink, Control::default()).unwrap();
         // Steady state over a whole number of periods, long after the transients.
         let range = 1000..2000;
-        let fs = cfg.fs;
+        let fs = cfg.sample_rate_hz;
         let xd = Complex64::new(0.0, -amp); // amp sin(w n) = Re(-i amp e^{i w n})
         let rep = phasor(&sink.channel(ch::REPEATER)[range.clone()], fs, f0);
         let r = dl.repeater_tracking(f0);
@@ -101,7 +101,7 @@ fn repeater_loop_digital_crossing_matches_the_closed_form() {
     // phase -90 deg exactly; the actuator 1/(1 + s/w_a) -> w_a (1 + q) / ((c + w_a) - (c - w_a) q)
     // with c = 2 fs, q = exp(-i 2 pi f / fs). Solve |A G| = 1 by bisection here.
     let cfg = preset("grace-fo", Model::Hifi, 1.0);
-    let fs = cfg.fs;
+    let fs = cfg.sample_rate_hz;
     let (fr, wa, c) = (35e3, 2.0 * PI * 100e3, 2.0 * fs);
     let lr = |f: f64| {
         let q = Complex64::from_polar(1.0, -2.0 * PI * f / fs);
@@ -205,14 +205,17 @@ fn guard_rail_stops_at_the_crossing() {
         panic!("{out:?}")
     };
     let n = sink.frames.len();
-    assert_eq!(at_s, (n - 1) as f64 / cfg.fs);
+    assert_eq!(at_s, (n - 1) as f64 / cfg.sample_rate_hz);
     assert!(value_hz.abs() > 1e6);
     assert!(sink.frames[..n - 1]
         .iter()
         .all(|f| f[ch::REPEATER].abs() <= 1e6 && f[ch::MASTER].abs() <= 1e6));
     // D(t) = 1e9 sin(2 pi t / 100) passes 1 MHz at t = 15.9 us * ... ~ 1.6e-5 s.
     let t_cross = (1e-3f64).asin() * 100.0 / (2.0 * PI);
-    assert!((at_s - t_cross).abs() < 5.0 / cfg.fs, "{at_s} vs {t_cross}");
+    assert!(
+        (at_s - t_cross).abs() < 5.0 / cfg.sample_rate_hz,
+        "{at_s} vs {t_cross}"
+    );
 }
 
 #[test]

@@ -69,7 +69,7 @@ fn open_loop_sources_match_their_specification_over_four_decades() {
     let mut cfg = preset("grace-fo", Model::Hifi, 30.0);
     cfg.lock_time_s = f64::INFINITY;
     let (laser, shot) = (cfg.laser_noise, cfg.shot_noise);
-    let fs = cfg.fs;
+    let fs = cfg.sample_rate_hz;
     let nseg = 3 * fs as usize; // 3 s segments, 19 averages, bins from 1 Hz
                                 // The master laser's free noise (40 kHz/rtHz at 1 Hz, 1/f) and, with only the master
                                 // shot noise on and the loop open, the master beat note is that shot noise alone.
@@ -117,10 +117,22 @@ fn open_loop_sources_match_their_specification_over_four_decades() {
     cfg.lock_time_s = f64::INFINITY;
     cfg.sources = Sources::MASTER_LASER;
     let (_, d) = run(&cfg, &[ch::MASTER_FREE]);
-    let (f, p, k) = welch(&d[0], cfg.fs, 30 * cfg.fs as usize, Window::Hann);
-    check_noise("econ master laser", &f, &p, k, cfg.fs, 0.1, 1e3, &|f| {
-        laser.asd(f)
-    });
+    let (f, p, k) = welch(
+        &d[0],
+        cfg.sample_rate_hz,
+        30 * cfg.sample_rate_hz as usize,
+        Window::Hann,
+    );
+    check_noise(
+        "econ master laser",
+        &f,
+        &p,
+        k,
+        cfg.sample_rate_hz,
+        0.1,
+        1e3,
+        &|f| laser.asd(f),
+    );
 }
 
 /// Max deviation (dB) of the band-averaged locked/free PSD ratio from the discrete
@@ -142,11 +154,11 @@ fn ratio_deviation(
     let (sim, d, fs) = match save_hz {
         None => {
             let (sim, d) = run(&cfg, &chans);
-            (sim, d, cfg.fs)
+            (sim, d, cfg.sample_rate_hz)
         }
         Some(fs_out) => {
             let sim = Simulation::new(&cfg).unwrap();
-            let mut k = KeepDecimated::new(&chans, cfg.fs, fs_out);
+            let mut k = KeepDecimated::new(&chans, cfg.sample_rate_hz, fs_out);
             assert_eq!(
                 sim.run(cfg.seed, &mut k, Control::default()).unwrap(),
                 Outcome::Completed
@@ -243,8 +255,13 @@ fn hifi_locked_noise_matches_the_budget_and_the_repeater_dominates_near_2_hz() {
     // through the loop flattens it) against the budget, 1 s segments, 2 Hz to 10 kHz;
     // the statistical bound as for the sources, the loop's transient allowance as for
     // the ratios (the locked spectrum is steep below 10 Hz): 1 dB.
-    let (f, p, k) = welch(&diff(&d[0]), cfg.fs, cfg.fs as usize, Window::Hann);
-    let w = |f: f64| 2.0 * (PI * f / cfg.fs).sin();
+    let (f, p, k) = welch(
+        &diff(&d[0]),
+        cfg.sample_rate_hz,
+        cfg.sample_rate_hz as usize,
+        Window::Hann,
+    );
+    let w = |f: f64| 2.0 * (PI * f / cfg.sample_rate_hz).sin();
     for (a, b) in bands(2.0, 1e4, 5) {
         let idx = bins(&f, a, b);
         let got: f64 = idx.iter().map(|&i| p[i]).sum::<f64>();

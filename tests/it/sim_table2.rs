@@ -41,7 +41,7 @@ impl FrameSink for Boxcar {
 
 fn run(cfg: &SimConfig) -> (Outcome, Boxcar) {
     let mut b = Boxcar {
-        n: cfg.fs as usize,
+        n: cfg.sample_rate_hz as usize,
         acc: 0.0,
         k: 0,
         out: vec![],

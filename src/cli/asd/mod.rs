@@ -224,7 +224,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             resolution_hz: st.resolution_hz,
             segment_len: st.segment_len,
             enbw_bins: s0.enbw_bins,
-            fs: spectra.iter().map(|s| s.fs).fold(0.0, f64::max),
+            sample_rate_hz: spectra.iter().map(|s| s.sample_rate_hz).fold(0.0, f64::max),
             window: s0.window,
             detrend: s0.detrend,
             overlap: s0.overlap,
@@ -235,7 +235,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             name: "stitched".into(),
             x: vec![],
             skipped: 0,
-            fs: spectra.last().map(|s| s.fs).unwrap_or(0.0),
+            fs: spectra.last().map(|s| s.sample_rate_hz).unwrap_or(0.0),
             fig: FigMeta {
                 channel: Some("stitched".into()),
                 ..FigMeta::default()
