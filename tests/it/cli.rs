@@ -15,15 +15,9 @@ fn armlock(args: &[&str]) -> Output {
 
 /// `armlock ARGS` in `dir`, which must succeed: stdout.
 fn ok_in(dir: &Path, args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_armlock"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
+    let o = crate::common::cli::succeed(
+        crate::common::cli::armlock().current_dir(dir).args(args),
+        args,
     );
     String::from_utf8(o.stdout).unwrap()
 }

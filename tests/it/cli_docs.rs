@@ -167,6 +167,7 @@ const OTHER_TOOLS: &[&str] = &[
     "--features",
     "--target",
     // the test harness's own (`cargo test ... -- --ignored --nocapture`)
+    "--profile",
     "--ignored",
     "--nocapture",
 ];

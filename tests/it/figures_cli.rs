@@ -5,20 +5,15 @@
 
 use armlock::plot::{Figure, Legend, Panel, Series, STRICT_ENV};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn strict(args: &[&str], out: &Path) {
-    let o = Command::new(env!("CARGO_BIN_EXE_armlock"))
-        .args(args)
-        .arg("--out")
-        .arg(out)
-        .env(STRICT_ENV, "1")
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
+    crate::common::cli::succeed(
+        crate::common::cli::armlock()
+            .args(args)
+            .arg("--out")
+            .arg(out)
+            .env(STRICT_ENV, "1"),
+        args,
     );
 }
 

@@ -36,16 +36,7 @@ fn limited(args: &[&str], limit: u64) -> Output {
 }
 
 fn unlimited(args: &[&str]) -> Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_armlock"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
+    crate::common::cli::succeed(crate::common::cli::armlock().args(args), args)
 }
 
 /// Every file under `dir` with its bytes.

@@ -18,7 +18,6 @@ use armlock::study::time::{locked_spectrum, TimeSettings};
 use armlock::study::{sweep, Axis, Grid, SweepRequest};
 use armlock::system::System;
 use std::f64::consts::PI;
-use std::process::Command;
 
 fn logf(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..=n)
@@ -218,15 +217,7 @@ fn sweep_locked_asd_matches_the_prediction_hifi() {
 }
 
 fn armlock(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_armlock"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = crate::common::cli::succeed(crate::common::cli::armlock().args(args), args);
     String::from_utf8(o.stdout).unwrap()
 }
 

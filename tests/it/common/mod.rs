@@ -1,6 +1,7 @@
 //! Helpers shared by several test modules.
 #![allow(dead_code)]
 
+pub mod cli;
 pub mod plot;
 pub mod response;
 pub mod sim;
