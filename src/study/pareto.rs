@@ -241,6 +241,7 @@ impl Front {
             Axis::linear(self.sweep.limit.clone()),
             Axis::linear(format!("Worst locked noise {lo}-{hi} Hz [Hz/rtHz]")),
         )
+        .title(format!("objective {objective}"))
         .series(Series::line("best found (budget)", &xs, &ys).color(PALETTE[0]));
         let pick = |f: &dyn Fn(&FrontPoint) -> bool| -> (Vec<f64>, Vec<f64>) {
             self.points
@@ -289,8 +290,9 @@ impl Front {
                 .color(Color::BLACK)
                 .dashed(),
         );
+        // (short enough for 900 px; the objective is the top panel's title)
         Figure::new(format!(
-            "Pareto front ({objective}): worst locked noise against {}",
+            "Pareto front: worst locked noise vs {}",
             self.sweep.limit
         ))
         .size(900, 900)
