@@ -96,8 +96,9 @@ impl Hifi {
     }
 }
 
+/// A draw of `src` if the source is switched on, else 0 (the stream is then not advanced).
 #[inline(always)]
-fn draw(on: bool, src: &PowerLawNoise, st: &mut NoiseState) -> f64 {
+pub(super) fn draw(on: bool, src: &PowerLawNoise, st: &mut NoiseState) -> f64 {
     if on {
         src.sample(st)
     } else {

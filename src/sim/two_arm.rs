@@ -23,6 +23,7 @@
 //! sensor filters start at the lock), `beat_13`, `beat_12`, `doppler_13`, `doppler_12`.
 
 use super::config::{stream, SimConfig};
+use super::hifi::draw;
 use super::sink::{ChannelSet, Frame, NCHAN};
 pub use super::two_arm_input::{
     arm_doppler, read_csv, ArmDopplerInput, TwoArmSpec, MAX_ROUND_TRIP_SAMPLES,
@@ -275,15 +276,6 @@ impl TwoArm {
     fn doppler_at(&self, n: u64) -> [f64; 2] {
         let t = n as f64 / self.fs;
         [self.doppler[0].at(t), self.doppler[1].at(t)]
-    }
-}
-
-#[inline(always)]
-fn draw(on: bool, src: &PowerLawNoise, st: &mut NoiseState) -> f64 {
-    if on {
-        src.sample(st)
-    } else {
-        0.0
     }
 }
 
