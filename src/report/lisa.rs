@@ -37,6 +37,11 @@ pub struct LisaClaim {
 }
 
 impl LisaClaim {
+    /// A row with no "ours, our E" entry.
+    pub(crate) fn new(q: &str, paper: &str, ours: String, agreement: &str, reason: &str) -> Self {
+        claim(q, paper, ours, agreement, reason)
+    }
+
     fn e(mut self, ours_e: String) -> Self {
         self.ours_e = ours_e;
         self
@@ -61,7 +66,7 @@ struct Summary<'a> {
     acquisition_peaks_hz: Vec<(String, f64, f64)>,
     orbit_pulling: &'a [super::lisa_pulling::PullingSummary],
     claims: &'a [LisaClaim],
-    time_domain: &'static str,
+    time_domain: &'a super::lisa_sim::TimeDomainSummary,
 }
 
 fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -224,14 +229,16 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     let pulling = super::lisa_pulling::pulling_study(&[&small, &small_e], out, &mut files)?;
     let mut claims = claims(&analyses, &acq, [short_tdi, short_e_tdi]);
     claims.push(pulling_claim(&pulling));
+    progress("time domain: a two-arm run of lisa-mdal-e");
+    let (td, td_claims) = super::lisa_sim::time_domain(out, &mut files)?;
+    claims.extend(td_claims);
     let summary = Summary {
         study: "lisa-mdal",
         analyses: &analyses,
         acquisition_peaks_hz: acq.iter().map(|(n, v, d)| (n.clone(), *v, *d)).collect(),
         orbit_pulling: &pulling,
         claims: &claims,
-        time_domain: "GAP: the two-arm time-domain model (src/sim/lisa.rs, 'lisasim') has not \
-                      landed; no time-domain LISA result is included",
+        time_domain: &td,
     };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| Error::failed(format!("serialising summary.json: {e}")))?;
@@ -457,13 +464,6 @@ fn claims(
             "per unit input: the paper's initial Doppler errors per pre-stabilisation are not \
              stated in LISA.md",
         ),
-        claim(
-            "time-domain run",
-            "Fig. 27-type time series",
-            "GAP".into(),
-            "not comparable",
-            "the two-arm time-domain model has not landed",
-        ),
     ]
 }
 
@@ -474,7 +474,9 @@ fn page(claims: &[LisaClaim]) -> String {
          analysed by the null-aware scan. **Read literally with E = 1 the loop is closed-loop \
          unstable** (margins of about a degree near the dual sensor's nulls); see \
          docs/lisa.md. Figures: fig19_sensors, fig22_acquisition, fig23_budget, \
-         fig26_27_loop. **Time domain: gap** (the two-arm model has not landed).\n\n\
+         fig26_27_loop. **Time domain:** a 100 s two-arm run of lisa-mdal-e at 100 kHz \
+         (fig_time_domain; the last rows), its locked laser against the discrete closed \
+         loop.\n\n\
          The column \"ours, our E\" is lisa-mdal-e (and lisa-mdal-e-2.5gm): the same loop with \
          our own E, a 0.3 Hz first-order low pass (docs/lisa.md); the agreement column judges \
          the E = 1 reading. Steady-state pulling: fig_pulling_orbit.\n\n\

@@ -15,6 +15,7 @@ pub mod claims;
 pub mod freq;
 pub mod lisa;
 pub mod lisa_pulling;
+pub mod lisa_sim;
 pub mod metrics;
 pub mod page;
 pub mod runs;

@@ -28,6 +28,7 @@ mod lisa_core;
 mod lisa_e;
 mod lisa_pulling;
 mod lisa_sim;
+mod lisa_sim_loop;
 mod noise_registry;
 mod noise_sources;
 mod output_ensemble;
