@@ -14,12 +14,12 @@
 //!   Poisson integral `(1/2 pi) int dtheta / |A - B e^{i theta}|^2 = 1/||A|^2 - |B|^2|` gives
 //!   the band-averaged PSD in closed form ([`comb_averaged_psd`]);
 //! - **the start-up.** The loop closes at the first sample, so the light returned before a
-//!   round trip is the laser's zero history. With `beta_1j = G Z_D (a|b) e_1j / A` the laser
-//!   is `nu = sum_m (beta_13 D_13 + beta_12 D_12)^m u` (`u` the laser with no returned light),
-//!   and the word `D_13^i D_12^j` is zero until `i T_13 + j T_12`: the run's laser is the
+//!   round trip is the laser's zero history. With `r_13 = G Z_D a / A`, `r_12 = G Z_D b / A`
+//!   and `D_1j` the round trips, the laser is `nu = sum_m (r_13 D_13 + r_12 D_12)^m u` (`u`
+//!   the laser with no returned light; at `f`, `r_1j D_1j` is `beta_1j = r_1j e_1j`), and the word `D_13^i D_12^j` is zero until `i T_13 + j T_12`: the run's laser is the
 //!   truncated sum. Averaged over the comb (the `m`s have phases `e^{i m theta}`, so different
 //!   `m` do not interfere) and over the Welch segments (each word weighted by the window
-//!   energy after it switches on), [`startup_factor`] is the expected ratio of the estimate to
+//!   energy after it switches on), [`Startup::factor`] is the expected ratio of the estimate to
 //!   the stationary PSD; it tends to 1 as the run lengthens.
 
 use super::lisa::LisaClaim;
@@ -41,7 +41,7 @@ pub const DESIGN: &str = "lisa-mdal-e";
 /// Simulated time (s) of the report's run.
 pub const DURATION_S: f64 = 100.0;
 /// Start of the analysed stretch (s): after two round trips of the longer arm (2 x 33.6 s),
-/// so the start-up residual is the third-order term (see [`startup_factor`]).
+/// so the start-up residual is the third-order term (see [`Startup`]).
 pub const SKIP_S: f64 = 67.5;
 /// Welch segment (s): 1 Hz bins, ~60 averages over the analysed 32.5 s.
 pub const SEGMENT_S: f64 = 1.0;
@@ -66,11 +66,11 @@ pub struct BandRatio {
     pub band_hz: [f64; 2],
     /// Welch band power / the stationary prediction's band power.
     pub measured_over_predicted: f64,
-    /// The ratio expected from the start-up residual ([`startup_factor`], band-averaged).
+    /// The ratio expected from the start-up residual ([`Startup::factor`], band-averaged).
     pub expected_ratio: f64,
-    /// The relative standard deviation of the band power: `sqrt(1.94 / (n K))` for `n`
-    /// Hann bins of `K` equivalent averages (adjacent Hann periodogram bins correlate by
-    /// 4/9, the next by 1/36: `1 + 2 (4/9 + 1/36) = 1.94`).
+    /// The relative standard deviation of the band power ([`band_rel_sigma`]):
+    /// `sqrt(1.94 / (n K))` for `n` flat Hann bins of `K` equivalent averages (adjacent Hann
+    /// periodogram bins correlate by 4/9, the next by 1/36: `1 + 2 (4/9 + 1/36) = 1.94`).
     pub rel_sigma: f64,
     /// `(measured/expected - 1) / rel_sigma`.
     pub z: f64,
@@ -121,6 +121,26 @@ pub fn comb_averaged_psd(t: &TwoArm, f: f64) -> f64 {
     n / (a.norm_sqr() * (1.0 - (b13 + b12).norm_sqr()).abs())
 }
 
+/// The relative standard deviation of the sum of Welch bins `p` (`k` equivalent averages
+/// each): `sqrt(sum_ij rho_ij^2 p_i p_j / k) / sum_i p_i`, with the Hann periodogram
+/// correlations `rho^2 = 1, 4/9, 1/36` at 0, 1, 2 bins apart (the bins' DFT coefficients are
+/// `Y_k/2 - (Y_(k-1) + Y_(k+1))/4`), the bins' own values standing for their expectations:
+/// `sqrt(1.94 / (n k))` for a flat band, more where the band's power is uneven.
+pub fn band_rel_sigma(p: &[f64], k: f64) -> f64 {
+    const RHO2: [f64; 3] = [1.0, 4.0 / 9.0, 1.0 / 36.0];
+    let mut v = 0.0;
+    for i in 0..p.len() {
+        for (d, r) in RHO2.iter().enumerate() {
+            if d == 0 {
+                v += r * p[i] * p[i];
+            } else if i + d < p.len() {
+                v += 2.0 * r * p[i] * p[i + d];
+            }
+        }
+    }
+    (v / k).sqrt() / p.iter().sum::<f64>()
+}
+
 /// The fraction of a Hann window's energy at or after the fraction `s` of its length.
 fn hann_energy_after(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
@@ -128,52 +148,67 @@ fn hann_energy_after(s: f64) -> f64 {
     (1.5 * (1.0 - s) + (2.0 * PI * s).sin() / PI - (4.0 * PI * s).sin() / (8.0 * PI)) / 1.5
 }
 
-/// The expected Welch estimate over the stretch `[from_s, to_s]` (segments of `seg_s`,
-/// half overlapped, as [`welch`] lays them), divided by the stationary comb-averaged PSD,
-/// at `f`, for a loop closed at `t = 0` with zero history (module doc). `round_trip_s` are
-/// the arms' round trips `(T_13, T_12)`.
-pub fn startup_factor(
-    t: &TwoArm,
-    f: f64,
-    round_trip_s: [f64; 2],
-    from_s: f64,
-    to_s: f64,
-    seg_s: f64,
-) -> f64 {
-    let nseg = (((to_s - from_s - seg_s) / (seg_s / 2.0)).floor() as usize) + 1;
-    let starts: Vec<f64> = (0..nseg).map(|k| from_s + k as f64 * seg_s / 2.0).collect();
-    // W(d): the mean over segments of the window energy at t >= d.
-    let w = |d: f64| -> f64 {
-        starts
-            .iter()
-            .map(|&s0| hann_energy_after((d - s0) / seg_s))
-            .sum::<f64>()
-            / nseg as f64
-    };
-    let (_, b13, b12, _) = pieces(t, f);
-    let [t13, t12] = round_trip_s;
-    let mut total = 0.0;
-    let mut m = 0usize;
-    // Orders up to the first whose shortest word (all D_13) starts after the stretch.
-    while m as f64 * t13.min(t12) <= to_s {
-        // Coefficients C(m, i) b13^i b12^(m-i), and each word's switch-on d_i.
-        let mut c = Vec::with_capacity(m + 1);
-        let mut binom = 1.0;
-        for i in 0..=m {
-            if i > 0 {
-                binom *= (m - i + 1) as f64 / i as f64;
-            }
-            let d = i as f64 * t13 + (m - i) as f64 * t12;
-            c.push((binom * b13.powu(i as u32) * b12.powu((m - i) as u32), d));
+/// The start-up of a loop closed at `t = 0` with zero history, seen by a Welch estimate
+/// over `[from_s, to_s]` (segments of `seg_s`, half overlapped, as [`welch`] lays them):
+/// for each order `m` of the returned light and each word `D_13^i D_12^(m-i)`, the mean over
+/// the segments of the window energy after the word switches on at `i T_13 + (m-i) T_12`
+/// (module doc). Independent of frequency: made once, then [`Startup::factor`] per `f`.
+#[derive(Debug, Clone)]
+pub struct Startup {
+    /// `w[m][i]`: the window weight of the word with `i` round trips of arm 13.
+    w: Vec<Vec<f64>>,
+}
+
+impl Startup {
+    /// The weights for arms of round trips `round_trip_s = [T_13, T_12]` (s).
+    pub fn new(round_trip_s: [f64; 2], from_s: f64, to_s: f64, seg_s: f64) -> Self {
+        let nseg = (((to_s - from_s - seg_s) / (seg_s / 2.0)).floor().max(0.0) as usize) + 1;
+        let weight = |d: f64| -> f64 {
+            (0..nseg)
+                .map(|k| hann_energy_after((d - from_s) / seg_s - k as f64 / 2.0))
+                .sum::<f64>()
+                / nseg as f64
+        };
+        let [t13, t12] = round_trip_s;
+        let mut w = Vec::new();
+        // Orders up to the first whose earliest word starts after the stretch.
+        while (w.len() as f64) * t13.min(t12) <= to_s {
+            let m = w.len();
+            w.push(
+                (0..=m)
+                    .map(|i| weight(i as f64 * t13 + (m - i) as f64 * t12))
+                    .collect(),
+            );
         }
-        for (ci, di) in &c {
-            for (cj, dj) in &c {
-                total += (ci * cj.conj()).re * w(di.max(*dj));
-            }
-        }
-        m += 1;
+        Startup { w }
     }
-    total * (1.0 - (b13 + b12).norm_sqr()).abs()
+
+    /// The expected Welch estimate at `f` over the stationary comb-averaged PSD
+    /// ([`comb_averaged_psd`]): `(1 - |beta|^2) sum_m sum_(i,i') c_i conj(c_i') W(max(d_i,
+    /// d_i'))`, `c_i = C(m, i) beta_13^i beta_12^(m-i)` (module doc).
+    pub fn factor(&self, t: &TwoArm, f: f64) -> f64 {
+        let (_, b13, b12, _) = pieces(t, f);
+        let mut total = 0.0;
+        let mut c = Vec::new();
+        for (m, wm) in self.w.iter().enumerate() {
+            c.clear();
+            let mut binom = 1.0;
+            for i in 0..=m {
+                if i > 0 {
+                    binom *= (m - i + 1) as f64 / i as f64;
+                }
+                c.push(binom * b13.powu(i as u32) * b12.powu((m - i) as u32));
+            }
+            // A pair is there once the later word is: W(max(d_i, d_j)) = min(W_i, W_j), W
+            // falling with the switch-on time.
+            for (i, ci) in c.iter().enumerate() {
+                for (j, cj) in c.iter().enumerate() {
+                    total += (ci * cj.conj()).re * wm[i].min(wm[j]);
+                }
+            }
+        }
+        total * (1.0 - (b13 + b12).norm_sqr()).abs()
+    }
 }
 
 /// Keeps the laser after `skip` samples and its peak.
@@ -202,7 +237,7 @@ pub fn time_domain(
 ) -> Result<(TimeDomainSummary, Vec<LisaClaim>)> {
     let mut cfg = SimConfig::from_design(&Design::load(DESIGN)?, Model::TwoArm, DURATION_S, SEED)?;
     // Closed from the first sample: the history before it is zero, the case
-    // `startup_factor` describes (a free-running stretch first would return as a burst).
+    // `Startup` describes (a free-running stretch first would return as a burst).
     cfg.lock_time_s = 0.0;
     let fs = cfg.sample_rate_hz;
     let arms = cfg
@@ -248,16 +283,22 @@ pub fn time_domain(
     let k = s.eff_averages.get(1).copied().unwrap_or(f64::NAN);
     let rt = [2.0 * arms.tau_13, 2.0 * arms.tau_12];
     let to_s = SKIP_S + x.len() as f64 / fs;
+    let startup = Startup::new(rt, SKIP_S, to_s, SEGMENT_S);
     let mut bands = Vec::new();
     for (lo, hi) in BANDS {
         let idx: Vec<usize> = (0..s.f.len())
             .filter(|&i| s.f[i] >= lo && s.f[i] < hi)
             .collect();
-        let df = s.resolution_hz[idx[0]];
+        let (Some(&first), Some(&last)) = (idx.first(), idx.last()) else {
+            return Err(Error::failed(format!(
+                "time-domain run: no Welch bin in {lo}-{hi} Hz"
+            )));
+        };
+        let df = s.resolution_hz[first];
         let est: f64 = idx.iter().map(|&i| s.psd[i]).sum::<f64>() * df;
         // The prediction and the start-up factor on a 0.1 Hz grid (the loop's structure
         // is 2 Hz wide: 1/(2 dtau); the comb itself is averaged in closed form).
-        let (a, b) = (s.f[idx[0]] - df / 2.0, s.f[idx[idx.len() - 1]] + df / 2.0);
+        let (a, b) = (s.f[first] - df / 2.0, s.f[last] + df / 2.0);
         let n = ((b - a) / 0.1).round() as usize;
         let h = (b - a) / n as f64;
         let (mut pred, mut expect) = (0.0, 0.0);
@@ -265,11 +306,11 @@ pub fn time_domain(
             let f = a + (j as f64 + 0.5) * h;
             let p = comb_averaged_psd(t, f) * h;
             pred += p;
-            expect += p * startup_factor(t, f, rt, SKIP_S, to_s, SEGMENT_S);
+            expect += p * startup.factor(t, f);
         }
         let ratio = est / pred;
         let expected = expect / pred;
-        let rel_sigma = (1.94 / (idx.len() as f64 * k)).sqrt();
+        let rel_sigma = band_rel_sigma(&idx.iter().map(|&i| s.psd[i]).collect::<Vec<_>>(), k);
         bands.push(BandRatio {
             band_hz: [lo, hi],
             measured_over_predicted: ratio,
@@ -292,14 +333,14 @@ pub fn time_domain(
         run_wall_s: wall,
         bands,
     };
-    files.extend(figure(t, &s, rt, to_s)?.save(out, "fig_time_domain")?);
+    files.extend(figure(t, &s, &startup)?.save(out, "fig_time_domain")?);
     let claims = claims(&summary);
     Ok((summary, claims))
 }
 
 /// The measured ASD (1 Hz bins averaged in log bins) beside the comb-averaged prediction,
 /// stationary and with the start-up.
-fn figure(t: &TwoArm, s: &crate::spectral::Spectrum, rt: [f64; 2], to_s: f64) -> Result<Figure> {
+fn figure(t: &TwoArm, s: &crate::spectral::Spectrum, startup: &Startup) -> Result<Figure> {
     let edges = crate::response::grid::logspace(2.0, 0.49 * s.sample_rate_hz, 40);
     let (mut fm, mut am, mut ap, mut au) = (vec![], vec![], vec![], vec![]);
     for e in edges.windows(2) {
@@ -317,7 +358,7 @@ fn figure(t: &TwoArm, s: &crate::spectral::Spectrum, rt: [f64; 2], to_s: f64) ->
         let pu: f64 = pts
             .iter()
             .zip(&p)
-            .map(|(&f, p)| p * startup_factor(t, f, rt, SKIP_S, to_s, SEGMENT_S))
+            .map(|(&f, p)| p * startup.factor(t, f))
             .sum::<f64>()
             / pts.len() as f64;
         fm.push((e[0] * e[1]).sqrt());
@@ -388,7 +429,8 @@ fn claims(s: &TimeDomainSummary) -> Vec<LisaClaim> {
             if agree { "agrees" } else { "differs" },
             &format!(
                 "Welch, 1 s Hann segments, K = {:.1} averages per bin, 100 bins per band: \
-                 relative scatter sqrt(1.94/(100 K)); agrees when every band is within {Z_AGREE} \
+                 relative scatter sqrt(1.94/(100 K)) for a flat band, more for an uneven one \
+                 (the +- column); agrees when every band is within {Z_AGREE} \
                  sigma of the expectation, i.e. the stationary prediction (comb-averaged) times \
                  the start-up residual of the zero history (fig_time_domain, docs/lisa-sim.md)",
                 s.welch_averages

@@ -298,6 +298,7 @@ fn the_lisa_study_report_writes_its_figures_and_claims() {
         "fig22_acquisition",
         "fig23_budget",
         "fig26_27_loop",
+        "fig_time_domain",
     ] {
         assert!(dir.path().join(format!("{stem}.svg")).exists(), "{stem}");
     }
@@ -314,12 +315,41 @@ fn the_lisa_study_report_writes_its_figures_and_claims() {
             assert!(!c["reason"].as_str().unwrap().is_empty(), "{c}");
         }
     }
-    // The stability claim follows the scan's verdict; the time domain is a labelled gap.
+    // The stability claim follows the scan's verdict.
     let stab = v["analyses"][0]["scan"]["stable"].as_bool().unwrap();
     let row = &claims[0];
     assert_eq!(row["agreement"] == "agrees", stab);
-    assert!(v["time_domain"].as_str().unwrap().starts_with("GAP"));
+    // The time domain: a completed run of the stable design, and each band's measured ratio
+    // within 4 sigma of what the start-up residual leaves of the prediction (sigma from the
+    // Welch averages: sqrt(1.94 / (100 K)) for 100 flat Hann bins), the claims row saying so.
+    let td = &v["time_domain"];
+    assert_eq!(td["design"], "lisa-mdal-e");
+    assert_eq!(td["outcome"], "completed");
+    assert!(td["simulated_s_per_wall_s"].as_f64().unwrap() > 0.0);
+    let k = td["welch_averages"].as_f64().unwrap();
+    // 32.5 s in 1 s Hann segments half overlapped: 64 segments, ~0.95 of them independent.
+    assert!((50.0..64.0).contains(&k), "{k}");
+    let bands = td["bands"].as_array().unwrap();
+    assert!(bands.len() >= 4);
+    for b in bands {
+        let (r, e, sig) = (
+            b["measured_over_predicted"].as_f64().unwrap(),
+            b["expected_ratio"].as_f64().unwrap(),
+            b["rel_sigma"].as_f64().unwrap(),
+        );
+        // About the flat band's scatter (more where the band's power is uneven).
+        let flat = (1.94 / (100.0 * k)).sqrt();
+        assert!((0.9 * flat..3.0 * flat).contains(&sig), "{b}");
+        assert!(e > 0.0 && e <= 1.0 + 1e-9, "{b}");
+        assert!((r / e - 1.0).abs() < 4.0 * sig, "{b}");
+    }
+    let td_row = claims
+        .iter()
+        .find(|c| c["quantity"].as_str().unwrap().contains("by band"))
+        .unwrap();
+    assert_eq!(td_row["agreement"], "agrees");
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(md.contains("fig_time_domain"));
     assert_eq!(
         md.matches("\n| ").count(),
         claims.len() + 1,

@@ -128,6 +128,7 @@ fn long_arm_delay_line_is_allocated_once_and_delays_a_tone() {
 
 mod two_arm {
     use armlock::design::Design;
+    use armlock::report::lisa_sim::{band_rel_sigma, comb_averaged_psd, Startup};
     use armlock::sim::sink::{Control, Frame, FrameSink, Outcome, VecSink};
     use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput};
     use armlock::sim::{DiscreteLoop, Model, SimConfig, Simulation, Sources};
@@ -260,7 +261,7 @@ mod two_arm {
         ] {
             println!(
                 "  band {band:?}: {:?}",
-                check_band(t, &sink.0, cfg.sample_rate_hz, seg, band)
+                check_band(t, &sink.0, cfg.sample_rate_hz, seg, band, None)
             );
         }
         assert_eq!(out, Outcome::Completed);
@@ -280,14 +281,18 @@ mod two_arm {
     }
 
     /// Band power of the Welch estimate vs the integral of the predicted PSD, and the
-    /// chi-square bounds (z = 4.5) of the estimate.
+    /// chi-square bounds (z = 4.5) of the estimate. With `startup`, the bounds are about the
+    /// ratio the start-up residual leaves (the band average of `Startup::factor`, weighted
+    /// by the comb-averaged PSD on a 0.1 Hz grid), returned too, with the comb-averaged
+    /// PSD's band power over the fine-grid integral's.
     fn check_band(
         t: &armlock::sim::two_arm::TwoArm,
         x: &[f64],
         fs: f64,
         nperseg: usize,
         band: (f64, f64),
-    ) -> (f64, f64, f64) {
+        startup: Option<&Startup>,
+    ) -> (f64, f64, f64, f64, f64) {
         let cfg = WelchConfig {
             nperseg: Some(nperseg),
             detrend: Detrend::Linear,
@@ -309,32 +314,68 @@ mod two_arm {
             .sum();
         // Independent chi-square variables: k_eff averages per bin, Hann bins correlated
         // with their neighbours (count every other one).
-        let nu = 2.0 * s.eff_averages[idx[0]] * idx.len() as f64 / 2.0;
+        // (The band's power is uneven where the loop's 2 Hz structure is sharp: the
+        // degrees of freedom from the bins' spread, `2 / rel_sigma^2`.)
+        let p: Vec<f64> = idx.iter().map(|&i| s.psd[i]).collect();
+        let nu = (2.0 * s.eff_averages[idx[0]] * idx.len() as f64 / 2.0)
+            .min(2.0 / band_rel_sigma(&p, s.eff_averages[idx[0]]).powi(2));
         let (lo_b, hi_b) = (
             chi2_quantile_wh(nu, -4.5) / nu,
             chi2_quantile_wh(nu, 4.5) / nu,
         );
         let r = est / pred;
-        (r, lo_b, hi_b)
+        let (mut expected, mut comb) = (1.0, f64::NAN);
+        if let Some(su) = startup {
+            let n = ((hi - lo) / 0.1).round() as usize;
+            let h = (hi - lo) / n as f64;
+            let (mut c, mut e) = (0.0, 0.0);
+            for k in 0..n {
+                let f = lo + (k as f64 + 0.5) * h;
+                let p = comb_averaged_psd(t, f) * h;
+                c += p;
+                e += p * su.factor(t, f);
+            }
+            expected = e / c;
+            comb = c / pred;
+            // The reference is the comb average in closed form: the 1.5 mHz grid does not
+            // resolve the teeth where the gain is high (0.1 mHz wide at 150 Hz), and samples
+            // them with an error of ~2 % over a 100 Hz band there.
+            return (est / c, lo_b * expected, hi_b * expected, expected, comb);
+        }
+        (r, lo_b, hi_b, expected, comb)
     }
 
     #[test]
     fn locked_laser_follows_the_discrete_closed_loop() {
-        // 250 s of lisa-mdal at 100 kHz, every source on; the laser after 100 s (three
-        // round trips: the light returned before 2 tau is the laser's zero history, so the
-        // loop settles over several 33 s round trips).
-        let cfg = lisa(250.0);
+        // 250 s of lisa-mdal-e (stable; lisa-mdal's slow mode is invisible here, but its
+        // |b| > 1 strips beside the nulls make the start-up series below grow) at 100 kHz,
+        // every source on, the loop closed from the first sample; the laser after 100 s.
+        // The light returned before a round trip is the laser's zero history, so where the
+        // loop gain is high the estimate is below the stationary prediction by the start-up
+        // residual, which report::lisa_sim::Startup computes (the truncated series of
+        // round trips): each band must be within the chi-square bounds of that expectation.
+        let d = Design::preset("lisa-mdal-e").expect("preset");
+        let mut cfg = SimConfig::from_design(&d, Model::TwoArm, 250.0, 1).expect("config");
+        cfg.lock_time_s = 0.0;
         let sim = Simulation::new(&cfg).unwrap();
         let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
             panic!("two-arm")
         };
-        let skip = (100.0 * cfg.sample_rate_hz) as u64;
+        let skip_s = 100.0;
+        let skip = (skip_s * cfg.sample_rate_hz) as u64;
         let mut sink = Laser(Vec::with_capacity((cfg.samples() - skip) as usize), skip);
         let t0 = Instant::now();
         let out = sim.run(5, &mut sink, Control::default()).unwrap();
         let wall = t0.elapsed().as_secs_f64();
         assert_eq!(out, Outcome::Completed);
         let x = &sink.0[..];
+        let arms = cfg.two_arm.as_ref().unwrap().arms;
+        let su = Startup::new(
+            [2.0 * arms.tau_13, 2.0 * arms.tau_12],
+            skip_s,
+            cfg.duration_s,
+            1.0,
+        );
         let mut ratios = Vec::new();
         for band in [
             (100.0, 200.0),
@@ -344,32 +385,30 @@ mod two_arm {
             (4000.0, 4100.0),
             (10e3, 10.1e3),
         ] {
-            ratios.push((band, check_band(t, x, cfg.sample_rate_hz, 100_000, band)));
+            let r = check_band(t, x, cfg.sample_rate_hz, 100_000, band, Some(&su));
+            ratios.push((band, r));
         }
-        // The low band with 10 s segments (0.1 Hz bins).
+        // The low band with 10 s segments (0.1 Hz bins): suppressed by |L| ~ 1e3, where the
+        // start-up's words are all but equal to one another; compared with the stationary
+        // prediction (the comb average does not hold there either).
         ratios.push((
             (0.3, 1.0),
-            check_band(t, x, cfg.sample_rate_hz, 1_000_000, (0.3, 1.0)),
+            check_band(t, x, cfg.sample_rate_hz, 1_000_000, (0.3, 1.0), None),
         ));
         println!("two-arm locked ASD, 250 s at 100 kHz in {wall:.1} s: {ratios:?}");
-        // Where the loop gain is low (|G| < 1 above ~2 kHz) the start's residual dies within
-        // a few round trips and the estimate is the stationary prediction, within the
-        // chi-square bounds; so is the heavily suppressed 0.3-1 Hz band.
-        for &(band, (r, lo, hi)) in &ratios {
-            if band.0 >= 2000.0 || band.1 <= 1.0 {
-                assert!(
-                    r > lo && r < hi,
-                    "band {band:?}: ratio {r} outside [{lo}, {hi}]"
-                );
-            } else {
-                // Below, the residual of the start falls by ~|G|/(1+|G|) per 33 s round trip
-                // (|G| = 5.6 at 150 Hz): the laser is still quieter than the stationary
-                // prediction after 250 s, never louder (docs/lisa-sim.md).
-                assert!(r < hi, "band {band:?}: ratio {r} above {hi}");
-            }
+        for &(band, (r, lo, hi, expected, comb)) in &ratios {
+            assert!(
+                r > lo && r < hi,
+                "band {band:?}: ratio {r} outside [{lo}, {hi}] (start-up {expected})"
+            );
+            // (`comb`, the closed-form comb average over the 1.5 mHz grid's integral, is
+            // printed: that grid does not resolve the teeth where the gain is high; on a
+            // 1e-6 Hz grid over 150-152 Hz the two agree to 1e-4.)
+            let _ = comb;
         }
-        let conv: Vec<f64> = ratios[..4].iter().map(|x| x.1 .0).collect();
-        assert!(conv.windows(2).all(|w| w[0] < w[1]), "{conv:?}");
+        // The start-up matters where the gain is high, and is resolved there: the
+        // 100-200 Hz band is expected well below 1 (and measured so, above).
+        assert!(ratios[0].1 .3 < 0.9, "{:?}", ratios[0]);
     }
 
     #[test]

@@ -219,17 +219,3 @@ fn discrete_loop_is_the_continuous_one_warped_and_delayed() {
         assert!((ld / lc - 1.0).abs() < 1e-9, "{ld} {lc}");
     }
 }
-
-#[test]
-fn scratch_time_domain() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut files = vec![];
-    let t0 = std::time::Instant::now();
-    let (s, c) = armlock::report::lisa_sim::time_domain(dir.path(), &mut files).unwrap();
-    println!("{:#?}\n{:#?}\n{:.2} s", s, c, t0.elapsed().as_secs_f64());
-    std::fs::copy(
-        dir.path().join("fig_time_domain.png"),
-        "/tmp/lisarep_fig.png",
-    )
-    .unwrap();
-}
