@@ -70,20 +70,22 @@ impl armlock::sim::sink::FrameSink for Sum {
     }
 }
 
-/// The whole two-arm model of lisa-mdal at 100 kHz, every source on, locked: 30 s
+/// The whole two-arm model of lisa-mdal-e (the stable MDAL design: a diverging run would stop
+/// early and overstate the rate) at 100 kHz, every source on, locked: 30 s
 /// (3e6 samples) per iteration (the state's 33 MB delay line is made in the timing, as in a
 /// run; over 30 s it costs ~2 %).
 #[divan::bench(sample_count = 5)]
 fn lisa_mdal_two_arm_model(b: Bencher) {
     use armlock::design::Design;
     use armlock::sim::{sink::Control, Model, SimConfig, Simulation};
-    let d = Design::preset("lisa-mdal").expect("preset");
-    let cfg = SimConfig::from_design(&d, Model::Hifi, 30.0, 1).expect("config");
+    let d = Design::preset("lisa-mdal-e").expect("preset");
+    let cfg = SimConfig::from_design(&d, Model::TwoArm, 30.0, 1).expect("config");
     let sim = Simulation::new(&cfg).expect("sim");
     b.counter(ItemsCount::new(cfg.samples() as usize))
         .bench_local(|| {
             let mut s = Sum(0.0);
-            sim.run(1, &mut s, Control::default()).expect("run");
+            let out = sim.run(1, &mut s, Control::default()).expect("run");
+            assert_eq!(out, armlock::sim::sink::Outcome::Completed);
             black_box(s.0)
         });
 }

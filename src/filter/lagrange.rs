@@ -63,12 +63,14 @@ impl Lagrange {
     }
 
     /// The order `N`.
+    #[inline]
     pub fn order(&self) -> usize {
         self.order
     }
 
     /// Points on each side, `h = (N + 1) / 2`: the first point is `i0 - (h - 1)`, the last
     /// `i0 + h`.
+    #[inline]
     pub fn half(&self) -> usize {
         self.order.div_ceil(2)
     }
@@ -150,6 +152,8 @@ pub struct LagrangeDelay {
     w: [f64; MAX_POINTS],
     cached_delay: f64,
     cached_int: usize,
+    /// The CPU has AVX: the 32-point dot product runs 4 lanes wide (same sums, same bits).
+    avx: bool,
 }
 
 impl LagrangeDelay {
@@ -173,6 +177,10 @@ impl LagrangeDelay {
             head: 0,
             max_delay,
             w: [0.0; MAX_POINTS],
+            #[cfg(target_arch = "x86_64")]
+            avx: std::arch::is_x86_feature_detected!("avx"),
+            #[cfg(not(target_arch = "x86_64"))]
+            avx: false,
             cached_delay: f64::NAN,
             cached_int: 0,
         })
@@ -246,22 +254,72 @@ impl LagrangeDelay {
         let newest = self.head.wrapping_sub(1);
         let first = newest.wrapping_sub(int + h - 1) & self.mask;
         let x = &self.buf[first..first + n];
-        // Four partial sums (n = N + 1 is even; order 31 gives 8 chunks of 4).
-        let mut acc = [0.0; 4];
-        let (wc, xc) = (w[..n].chunks_exact(4), x.chunks_exact(4));
-        let (wr, xr) = (wc.remainder(), xc.remainder());
-        for (w4, x4) in wc.zip(xc) {
-            for k in 0..4 {
-                acc[k] += w4[k] * x4[k];
+        // LISA's order 31 with the length known at compile time (unrolled, no per-chunk
+        // bounds checks); the same sums in the same order as the general loop.
+        if let (Ok(w32), Ok(x32)) = (<&[f64; 32]>::try_from(&w[..n]), <&[f64; 32]>::try_from(x)) {
+            #[cfg(target_arch = "x86_64")]
+            if self.avx {
+                // SAFETY: only when the CPU reports AVX.
+                return unsafe { dot4_avx(w32, x32) };
             }
+            return dot4(w32, x32);
         }
-        let mut tail = 0.0;
-        for (w1, x1) in wr.iter().zip(xr) {
-            tail += w1 * x1;
-        }
-        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+        dot4_slices(&w[..n], x)
     }
+}
 
+/// `sum w_i x_i` with four partial sums (`i mod 4`), combined as `(s0 + s2) + (s1 + s3)`
+/// (so the pairs `(s0, s1)`, `(s2, s3)` stay in two vector registers without shuffles),
+/// then the remainder: short dependency chains that vectorise.
+#[inline(always)]
+fn dot4_slices(w: &[f64], x: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (wc, xc) = (w.chunks_exact(4), x.chunks_exact(4));
+    let (wr, xr) = (wc.remainder(), xc.remainder());
+    for (w4, x4) in wc.zip(xc) {
+        for k in 0..4 {
+            acc[k] += w4[k] * x4[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (w1, x1) in wr.iter().zip(xr) {
+        tail += w1 * x1;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
+/// [`dot4`] of 32 points with AVX: the four partial sums are the four lanes of one register,
+/// combined in the same order, with no FMA, so the result is bit for bit [`dot4`]'s.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn dot4_avx(w: &[f64; 32], x: &[f64; 32]) -> f64 {
+    use std::arch::x86_64::*;
+    let (wp, xp) = (w.as_ptr(), x.as_ptr());
+    let mut acc = _mm256_setzero_pd();
+    for c in 0..8 {
+        // SAFETY: 4 c + 4 <= 32, the length of both arrays.
+        let (wv, xv) = unsafe {
+            (
+                _mm256_loadu_pd(wp.add(4 * c)),
+                _mm256_loadu_pd(xp.add(4 * c)),
+            )
+        };
+        acc = _mm256_add_pd(acc, _mm256_mul_pd(wv, xv));
+    }
+    let mut a = [0.0; 4];
+    // SAFETY: `a` holds four f64.
+    unsafe { _mm256_storeu_pd(a.as_mut_ptr(), acc) };
+    // (the remainder's sum of `dot4_slices` is 0.0 for 32 points)
+    (a[0] + a[2]) + (a[1] + a[3]) + 0.0
+}
+
+/// [`dot4_slices`] for a length known at compile time.
+#[inline(always)]
+fn dot4<const N: usize>(w: &[f64; N], x: &[f64; N]) -> f64 {
+    dot4_slices(w, x)
+}
+
+impl LagrangeDelay {
     /// Estimates the signal `delay` samples before the newest one (clamped to `[h, max_delay]`).
     #[inline]
     pub fn read(&mut self, delay: f64) -> f64 {
@@ -286,6 +344,31 @@ mod tests {
         l.weights(0.0, &mut w);
         for (i, &x) in w[..32].iter().enumerate() {
             assert_eq!(x, if i == 15 { 1.0 } else { 0.0 });
+        }
+    }
+
+    /// The AVX dot product is the portable one bit for bit (same lanes, same order, no FMA),
+    /// so a run reproduces on any x86-64 CPU.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx_dot_product_equals_the_portable_one_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            // magnitudes over many decades, both signs: rounding differs if the order does
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((seed % 12) as i32)
+        };
+        for _ in 0..10_000 {
+            let w: [f64; 32] = std::array::from_fn(|_| next());
+            let x: [f64; 32] = std::array::from_fn(|_| next());
+            // SAFETY: AVX was detected above.
+            let v = unsafe { dot4_avx(&w, &x) };
+            assert_eq!(v.to_bits(), dot4(&w, &x).to_bits());
         }
     }
 

@@ -41,9 +41,12 @@ mod bilinear;
 mod decimate;
 mod digital;
 mod fir;
+mod kernels;
 pub mod lagrange;
+mod program;
 mod section;
 mod spline;
+mod tree;
 
 pub use decimate::{Decimator, DecimatorState};
 pub use digital::{DigitalFilter, DigitalFilterState};

@@ -10,7 +10,10 @@
 //!   the arms are constant over a run) plus that arm's round-trip Doppler `D_1j(t)`;
 //! - beat notes `phi_1j = nu - nu(t - 2 tau_1j) - D_1j + shot_master_1j - shot_far_j` (the
 //!   far phasemeter's noise rides back on the returned light; being independent white-phase
-//!   noise, its delay does not change its statistics and is not modelled);
+//!   noise, its delay does not change its statistics and is not modelled). The two are
+//!   independent Gaussian sequences of one spectrum, so their difference is drawn as one
+//!   sequence of that spectrum times `sqrt(ends)` (`ends` the phasemeters switched on): the
+//!   same statistics for one draw per arm instead of two;
 //! - once locked, the held Doppler `D_1j(t_lock)` is added back to each beat; the sensor is
 //!   `H_+(phi_13 + phi_12) - H_-(phi_13 - phi_12)` (so the mapping is `[H_+ - H_-, H_+ + H_-]`,
 //!   the signs of [`crate::sensor::Mdal`]), the command `c = -G(sensor)`.
@@ -42,13 +45,11 @@ use std::f64::consts::PI;
 /// The Lagrange order of the arm delays (as LISA's simulators use).
 pub const ARM_LAGRANGE_ORDER: usize = 31;
 
-/// Noise streams of the phasemeters beyond the GRACE-FO ones (see [`stream`]): the master's
-/// phasemeter of arm 13 is `MASTER_SHOT`, arm 13's far one `REPEATER_SHOT`.
+/// Noise streams of the phasemeters beyond the GRACE-FO ones (see [`stream`]): the sensing
+/// noise of arm 13 (both its phasemeters) is `MASTER_SHOT`, arm 12's `SHOT_12`.
 pub mod arm_stream {
-    /// The master's phasemeter of arm 12.
-    pub const MASTER_SHOT_12: u64 = 4;
-    /// The far phasemeter of arm 12 (spacecraft 2).
-    pub const FAR_SHOT_12: u64 = 5;
+    /// The sensing noise of arm 12 (both its phasemeters).
+    pub const SHOT_12: u64 = 4;
 }
 
 /// Index of each two-arm channel in a frame.
@@ -132,7 +133,10 @@ pub struct TwoArm {
     cmd_mask: usize,
     lagrange: Lagrange,
     laser: PowerLawNoise,
+    /// One phasemeter's noise (for the prediction).
     shot: PowerLawNoise,
+    /// An arm's sensing noise: the phasemeters switched on, `sqrt(ends)` times `shot`.
+    arm_shot: PowerLawNoise,
     on: super::Sources,
     doppler: [ArmDopplerInput; 2],
     /// The continuous loop (exact delays), for the comparison.
@@ -154,8 +158,8 @@ pub struct TwoArmState {
     /// The beat notes' Doppler held at the lock (`None` before it).
     hold: Option<[f64; 2]>,
     laser: NoiseState,
-    shot_m: [NoiseState; 2],
-    shot_f: [NoiseState; 2],
+    /// Each arm's sensing noise (master minus far phasemeter).
+    shot: [NoiseState; 2],
 }
 
 impl TwoArm {
@@ -190,6 +194,11 @@ impl TwoArm {
             lagrange,
             laser: cfg.laser_noise.at_rate(cfg.sample_rate_hz)?,
             shot: cfg.shot_noise.at_rate(cfg.sample_rate_hz)?,
+            arm_shot: PowerLawNoise::new(
+                cfg.shot_noise.asd_at_1hz * phasemeters_on(cfg.sources).sqrt(),
+                cfg.shot_noise.exponent,
+                cfg.sample_rate_hz,
+            )?,
             on: cfg.sources,
             doppler: spec.doppler.clone(),
             continuous: TwoArmLoop::new(
@@ -254,7 +263,7 @@ impl TwoArm {
         } else {
             0.0
         };
-        let ends = self.on.master_shot as u8 as f64 + self.on.repeater_shot as u8 as f64;
+        let ends = phasemeters_on(self.on);
         let shot = (g * zd * cl).norm_sqr()
             * (a.norm_sqr() + b.norm_sqr())
             * ends
@@ -279,6 +288,11 @@ impl TwoArm {
     }
 }
 
+/// How many of an arm's two phasemeters (the master's, the far one's) are switched on.
+fn phasemeters_on(on: super::Sources) -> f64 {
+    on.master_shot as u8 as f64 + on.repeater_shot as u8 as f64
+}
+
 impl SimModel<NCHAN> for TwoArm {
     type State = TwoArmState;
     const CHANNELS: ChannelSet<NCHAN> = TWO_ARM_CHANNELS;
@@ -298,13 +312,9 @@ impl SimModel<NCHAN> for TwoArm {
             n: 0,
             hold: None,
             laser: self.laser.state(rng(stream::MASTER_LASER)),
-            shot_m: [
-                self.shot.state(rng(stream::MASTER_SHOT)),
-                self.shot.state(rng(arm_stream::MASTER_SHOT_12)),
-            ],
-            shot_f: [
-                self.shot.state(rng(stream::REPEATER_SHOT)),
-                self.shot.state(rng(arm_stream::FAR_SHOT_12)),
+            shot: [
+                self.arm_shot.state(rng(stream::MASTER_SHOT)),
+                self.arm_shot.state(rng(arm_stream::SHOT_12)),
             ],
         }
     }
@@ -322,10 +332,11 @@ impl SimModel<NCHAN> for TwoArm {
         let [d13, d12] = self.doppler_at(n);
         let on = self.on;
         let nf = draw(on.master_laser, &self.laser, &mut st.laser);
-        let mut shot = [0.0; 2];
-        for ((s, m), f) in shot.iter_mut().zip(&mut st.shot_m).zip(&mut st.shot_f) {
-            *s = draw(on.master_shot, &self.shot, m) - draw(on.repeater_shot, &self.shot, f);
-        }
+        let sensing = on.master_shot || on.repeater_shot;
+        let shot = [
+            draw(sensing, &self.arm_shot, &mut st.shot[0]),
+            draw(sensing, &self.arm_shot, &mut st.shot[1]),
+        ];
         // c(n - D) from c[n - k] and c[n - k - 1] (k >= 1: both already computed).
         let m = self.cmd_mask;
         let ni = n as usize;
