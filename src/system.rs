@@ -28,7 +28,7 @@ use crate::noise::{laser::Laser, shot::Shot};
 use crate::response::budget::BudgetInputs;
 use crate::response::{frequency_grid, nyquist, GridSettings, Loop};
 use crate::sensor::{AnySensor, Arms, Dual, Mdal, Single, TwoArmLoop};
-use crate::sim::{DopplerInput, Model, SimConfig, Sources};
+use crate::sim::{AnalysisLoop, DopplerInput, Model, SimConfig, Sources};
 use crate::{Error, Result};
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -188,12 +188,23 @@ impl System {
         &self.arms[0]
     }
 
+    /// Whether the design is a two-arm one: two arms or a `[sensor]` section (its
+    /// single-arm models run as, or refuse in favour of, the two-arm model).
+    pub fn is_two_arm(&self) -> bool {
+        self.arms.len() == 2 || self.design.sensor.is_some()
+    }
+
     /// The model's sample rate (Hz) from the design's simulation settings.
     pub fn sample_rate_hz(&self, model: Model) -> f64 {
-        match model {
-            Model::Hifi | Model::TwoArm => self.sim.hifi_rate_hz,
-            Model::Econ => self.sim.econ_rate_hz,
-        }
+        model.sample_rate_hz(&self.sim)
+    }
+
+    /// The economized controller, or an error at the design's `economized_controller` when
+    /// it states none.
+    pub fn econ_controller(&self) -> Result<Lti> {
+        self.economized_controller
+            .clone()
+            .ok_or_else(|| no_econ(&self.design))
     }
 
     fn with_loop_delay(&self, lp: Loop) -> Loop {
@@ -219,13 +230,15 @@ impl System {
         Some(self.with_loop_delay(Loop::new(g, arm)))
     }
 
-    /// The loop the Nyquist verdict judges for `model`: the delayed loop (hifi) or the
-    /// economized one (econ, `None` without an economized controller).
+    /// The single loop the Nyquist verdict judges for `model` (its
+    /// [`crate::sim::Registered::ANALYSIS`]): the delayed loop (hifi) or the economized one
+    /// (econ, `None` without an economized controller); `None` for the two-arm loop (a
+    /// [`TwoArmLoop`], [`System::two_arm_loop`]).
     pub fn loop_of(&self, model: Model) -> Option<Loop> {
-        match model {
-            Model::Hifi => Some(self.delayed_loop()),
-            Model::Econ => self.econ_loop(),
-            Model::TwoArm => None,
+        match model.entry().analysis {
+            AnalysisLoop::Delayed => Some(self.delayed_loop()),
+            AnalysisLoop::Economized => self.econ_loop(),
+            AnalysisLoop::TwoArm => None,
         }
     }
 
@@ -243,7 +256,12 @@ impl System {
     /// unstable (`None` if stable). An error if the verdict cannot be computed or the design
     /// has no loop for `model`.
     pub fn stability_warning(&self, model: Model) -> Result<Option<String>> {
-        if model == Model::TwoArm || (model == Model::Hifi && self.needs_scan()) {
+        let scanned = match model.entry().analysis {
+            AnalysisLoop::TwoArm => true,
+            AnalysisLoop::Delayed => self.needs_scan(),
+            AnalysisLoop::Economized => false,
+        };
+        if scanned {
             let r = crate::response::scan::scan(
                 &self.two_arm_loop()?,
                 &crate::response::scan::ScanSettings::default(),
@@ -266,25 +284,10 @@ impl System {
     /// An error for the economized model of a design without an economized controller, or for
     /// a two-arm design's econ model.
     pub fn sim_config(&self, model: Model, duration_s: f64, seed: u64) -> Result<SimConfig> {
-        let two_arm_design = self.arms.len() == 2 || self.design.sensor.is_some();
-        if two_arm_design && model == Model::Econ {
-            return Err(Error::input(
-                format!("{}: sensor", self.design.origin),
-                "the econ model simulates one arm with its single-arm sensor; this design has \
-                 two arms or a [sensor] section: use the two-arm model (--model two-arm)",
-            ));
-        }
-        let model = if two_arm_design { Model::TwoArm } else { model };
-        let controller = match model {
-            Model::Hifi | Model::TwoArm => self.controller.clone(),
-            Model::Econ => self
-                .economized_controller
-                .clone()
-                .ok_or_else(|| no_econ(&self.design))?,
-        };
+        let model = model.runs_as(self)?;
         let (laser, shot) = (self.noise.of::<Laser>(), self.noise.of::<Shot>());
         let arm = self.arm();
-        Ok(SimConfig {
+        let mut cfg = SimConfig {
             model,
             design_name: self.design.name.clone(),
             sample_rate_hz: self.sample_rate_hz(model),
@@ -301,24 +304,16 @@ impl System {
             laser_noise: laser.law,
             shot_noise: shot.law,
             doppler: DopplerInput::ZERO,
-            controller,
+            controller: self.controller.clone(),
             repeater_controller: self.repeater_controller.clone(),
             actuator: self.actuator.clone(),
             arm: arm.economized.clone(),
             tau_s: arm.round_trip_s,
-            two_arm: match model {
-                Model::TwoArm => Some(crate::sim::two_arm::TwoArmSpec {
-                    sensor: self.sensor.clone(),
-                    arms: self.sensor_arms,
-                    loop_delay_s: self.loop_delay_s,
-                    doppler: crate::sim::two_arm::arm_doppler(
-                        self.design.arm_doppler.as_ref(),
-                        &self.design.origin,
-                    )?,
-                }),
-                _ => None,
-            },
-        })
+            two_arm: None,
+        };
+        // The model's own part: econ's controller, the two-arm sections.
+        model.configure(self, &mut cfg)?;
+        Ok(cfg)
     }
 }
 

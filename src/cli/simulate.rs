@@ -12,21 +12,35 @@ use armlock::sim::output::{parse_seeds, Manifest};
 use armlock::sim::sink::Control;
 use armlock::sim::Model;
 use armlock::Error;
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Which model.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ModelArg {
-    /// High fidelity: both spacecraft, two-way link, 100 kHz.
-    Hifi,
-    /// Economized: one round-trip arm model, 4 kHz.
-    Econ,
-    /// LISA two-arm model (a two-arm design runs it with `hifi` too).
-    TwoArm,
+/// `--model`: the registered models (`armlock::sim::MODELS`), each with its summary as its
+/// help, so that a new model needs no change here.
+fn model_arg() -> impl TypedValueParser<Value = Model> {
+    PossibleValuesParser::new(
+        armlock::sim::MODELS
+            .iter()
+            .map(|m| PossibleValue::new(m.name).help(m.summary)),
+    )
+    .try_map(|s| {
+        armlock::sim::model_named(&s)
+            .map(|e| e.model)
+            .ok_or_else(|| format!("no model named '{s}'"))
+    })
+}
+
+/// `--duration`'s help, with each registered model's default.
+fn duration_help() -> String {
+    let d: Vec<String> = armlock::sim::MODELS
+        .iter()
+        .map(|m| format!("{} {}", m.name, m.default_duration_s))
+        .collect();
+    format!("Simulated time, s [default: the model's: {}]", d.join(", "))
 }
 
 /// A seed list (`--seeds`).
@@ -74,10 +88,10 @@ pub struct Args {
     #[arg(long, help_heading = OUTPUTS)]
     pub json: bool,
     /// The model.
-    #[arg(long, value_enum, default_value_t = ModelArg::Hifi, help_heading = OPTIONS)]
-    pub model: ModelArg,
-    /// Simulated time, s [default: 10 for hifi, 10000 for econ].
-    #[arg(long, value_name = "S", value_parser = positive, allow_hyphen_values = true, help_heading = OPTIONS)]
+    #[arg(long, value_parser = model_arg(), default_value = "hifi", help_heading = OPTIONS)]
+    pub model: Model,
+    // (its help lists each registered model's default)
+    #[arg(long, value_name = "S", value_parser = positive, allow_hyphen_values = true, help = duration_help(), help_heading = OPTIONS)]
     pub duration: Option<f64>,
     /// Noise seed.
     #[arg(long, default_value_t = 1, conflicts_with = "seeds", help_heading = OPTIONS)]
@@ -156,11 +170,7 @@ fn request(args: &Args) -> SimulateRequest {
     SimulateRequest {
         design: args.design.as_str().into(),
         overrides: args.set.clone(),
-        model: match args.model {
-            ModelArg::Hifi => Model::Hifi,
-            ModelArg::Econ => Model::Econ,
-            ModelArg::TwoArm => Model::TwoArm,
-        },
+        model: args.model,
         duration_s: args.duration,
         seeds: match &args.seeds {
             None => run::Seeds::One(args.seed),

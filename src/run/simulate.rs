@@ -149,10 +149,7 @@ pub struct SimulatePlan {
 pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
     let (design, system) = resolve_design(&req.design, &req.overrides)?;
     let model = req.model;
-    let duration = req.duration_s.unwrap_or(match model {
-        Model::Hifi | Model::TwoArm => 10.0,
-        Model::Econ => 10_000.0,
-    });
+    let duration = req.duration_s.unwrap_or(model.entry().default_duration_s);
     let first_seed = req.seeds.list().first().copied().unwrap_or(0);
     if let Seeds::Ensemble(v) = &req.seeds {
         if v.is_empty() {
@@ -190,29 +187,34 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
             format!("expected a time >= 0 s, got {}", req.doppler_start_s),
         ));
     }
-    let two_arm_doppler = match (&req.doppler, model) {
-        (super::DopplerSource::File(_) | super::DopplerSource::Series(_), Model::TwoArm) => {
+    // A model without single-arm Doppler (two-arm: per arm) takes it from the design's
+    // [doppler] section, never from a ranging series.
+    let own_doppler = match (&req.doppler, model.entry().single_arm_doppler) {
+        (_, true) => None,
+        (super::DopplerSource::File(_) | super::DopplerSource::Series(_), false) => {
             return Err(Error::input(
                 "--doppler",
-                "the two-arm model takes each arm's Doppler from the design's [doppler] section \
-                 (docs/lisa-sim.md), not from one ranging series",
+                format!(
+                    "the {} model takes each arm's Doppler from the design's [doppler] section \
+                     (docs/lisa-sim.md), not from one ranging series",
+                    model.name()
+                ),
             ))
         }
-        (_, Model::TwoArm) => Some(if system.design.arm_doppler.is_some() {
+        (_, false) => Some(if system.design.arm_doppler.is_some() {
             "design [doppler]"
         } else {
             "none"
         }),
-        _ => None,
     };
-    let loaded = match two_arm_doppler {
+    let loaded = match own_doppler {
         Some(_) => None,
         None => req.doppler.load()?,
     };
     let (doppler_source, start_s) = match loaded {
         None => {
             cfg.doppler = DopplerInput::ZERO;
-            (two_arm_doppler.unwrap_or("none").to_string(), 0.0)
+            (own_doppler.unwrap_or("none").to_string(), 0.0)
         }
         Some(series) => {
             let source = series.source.clone();
@@ -226,12 +228,11 @@ pub fn plan(req: &SimulateRequest) -> Result<SimulatePlan> {
     let save_rate_hz = match req.save_rate {
         SaveRate::Full => None,
         SaveRate::Hz(r) => Some(r),
-        SaveRate::Auto if model == Model::Hifi && duration <= 10.0 => None,
-        SaveRate::Auto => Some(10.0),
+        SaveRate::Auto => model.auto_save_rate_hz(duration),
     };
     let saver = Saver::new(cfg.sample_rate_hz, save_rate_hz)?;
     check_duration(duration, &saver, cfg.sample_rate_hz, cfg.lock_time_s)?;
-    let absent = crate::sim::model_entry(model).absent;
+    let absent = model.entry().absent;
     let saved_cols = crate::sim::sink::NCHAN - absent.len() + 1;
     let bytes = estimate_bytes(
         duration,

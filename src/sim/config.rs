@@ -100,7 +100,8 @@ pub struct SimConfig {
     pub model: Model,
     /// Design name, for manifests.
     pub design_name: String,
-    /// Sample rate (Hz): 100 kHz (hifi) or 4 kHz (econ) by default.
+    /// Sample rate (Hz): the model's ([`super::Registered::sample_rate_hz`]; 100 kHz for
+    /// hifi and two-arm, 4 kHz for econ by default).
     pub sample_rate_hz: f64,
     /// Simulated time (s).
     pub duration_s: f64,
@@ -148,10 +149,7 @@ impl SimConfig {
         SimConfig {
             model,
             design_name: String::new(),
-            sample_rate_hz: match model {
-                Model::Hifi | Model::TwoArm => sim.hifi_rate_hz,
-                Model::Econ => sim.econ_rate_hz,
-            },
+            sample_rate_hz: model.sample_rate_hz(&sim),
             duration_s: 10.0,
             seed: 0,
             lock_time_s: sim.lock_time_s,
@@ -213,7 +211,8 @@ impl SimConfig {
     }
 
     /// Checks the numbers a run depends on (names the offending field), including the run's
-    /// length: at most [`MAX_RUN_SAMPLES`] samples.
+    /// length (at most [`MAX_RUN_SAMPLES`] samples), then the model's own
+    /// ([`super::Registered::validate`]).
     pub fn validate(&self) -> Result<()> {
         let bad = |k: &str, m: String| Err(Error::input(format!("simulation: {k}"), m));
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
@@ -285,22 +284,8 @@ impl SimConfig {
                 series.check_covers(*start_s, self.duration_s)?;
             }
         }
-        if self.model == Model::Hifi {
-            self.delay_samples()?;
-        }
-        if self.model == Model::TwoArm {
-            match &self.two_arm {
-                Some(t) => t.validate(self.sample_rate_hz, self.duration_s)?,
-                None => {
-                    return bad(
-                        "two_arm",
-                        "the two-arm model needs its sensor, arms and delays (SimConfig::two_arm)"
-                            .into(),
-                    )
-                }
-            }
-        }
-        Ok(())
+        // What the model itself needs (hifi: whole-sample delays; two-arm: its part).
+        self.model.validate(self)
     }
 }
 

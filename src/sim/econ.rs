@@ -12,11 +12,16 @@
 
 use super::block::Block;
 use super::config::{stream, SimConfig};
+use super::discrete_loop::{DiscreteLoop, Paths};
+use super::registered::{AnalysisLoop, Registered};
 use super::sink::{ch, grace_channels, ChannelSet, Frame, NCHAN};
-use super::SimModel;
+use super::{Model, SimModel};
+use crate::design::SimSettings;
 use crate::filter::{DigitalFilter, DigitalFilterState, Method, Process};
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
-use crate::Result;
+use crate::system::System;
+use crate::{Error, Result};
+use num_complex::Complex64;
 
 /// The discretised economized model (immutable).
 #[derive(Debug, Clone)]
@@ -121,5 +126,57 @@ impl SimModel<NCHAN> for Econ {
             let beat = self.arm.sys.process(&mut st.arm, nfm) - rt + shm;
             [nfm, nfm, beat, 0.0, f64::NAN, beat, f64::NAN, rt]
         }
+    }
+}
+
+impl DiscreteLoop for Econ {
+    /// `L = G_econ T_econ`.
+    fn open_loop(&self, f: f64) -> Complex64 {
+        self.gm.sys.response_hz(f) * self.arm.sys.response_hz(f)
+    }
+
+    fn paths(&self, f: f64) -> Paths {
+        // nu (1 + L) = nfm - G (shm - 2 D)
+        let cl = self.closed_loop(f);
+        let g = self.gm.sys.response_hz(f) * cl;
+        Paths {
+            master_laser: cl,
+            repeater_laser: Complex64::new(0.0, 0.0),
+            master_shot: -g,
+            repeater_shot: Complex64::new(0.0, 0.0),
+            doppler_one_way: 2.0 * g,
+        }
+    }
+}
+
+impl Registered for Econ {
+    const DEFAULT_DURATION_S: f64 = 10_000.0;
+    const ANALYSIS: AnalysisLoop = AnalysisLoop::Economized;
+
+    fn sample_rate_hz(sim: &SimSettings) -> f64 {
+        sim.econ_rate_hz
+    }
+
+    /// A two-arm design has no economized model: an error at its `sensor`.
+    fn runs_as(asked: Model, sys: &System) -> Result<Model> {
+        if sys.is_two_arm() {
+            return Err(Error::input(
+                format!("{}: sensor", sys.design.origin),
+                "the econ model simulates one arm with its single-arm sensor; this design has \
+                 two arms or a [sensor] section: use the two-arm model (--model two-arm)",
+            ));
+        }
+        Ok(asked)
+    }
+
+    /// The economized controller (the design's `economized_controller`: an error without).
+    fn configure(sys: &System, cfg: &mut SimConfig) -> Result<()> {
+        cfg.controller = sys.econ_controller()?;
+        Ok(())
+    }
+
+    /// `G T_econ`.
+    fn continuous_open_loop(cfg: &SimConfig, f: f64) -> Complex64 {
+        cfg.controller.eval_hz(f) * cfg.arm.eval_hz(f)
     }
 }

@@ -20,12 +20,18 @@
 
 use super::block::Block;
 use super::config::{stream, SimConfig};
+use super::discrete_loop::{DiscreteLoop, Paths};
+use super::registered::{AnalysisLoop, Registered};
 use super::sink::{ch, grace_channels, ChannelSet, Frame, NCHAN};
-use super::SimModel;
+use super::{Model, SimModel};
+use crate::design::SimSettings;
 use crate::filter::{DigitalFilter, DigitalFilterState, Method};
 use crate::link::delay::DelayLine;
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
+use crate::system::System;
 use crate::Result;
+use num_complex::Complex64;
+use std::f64::consts::PI;
 
 /// The discretised high-fidelity model (immutable).
 #[derive(Debug, Clone)]
@@ -171,5 +177,100 @@ impl SimModel<NCHAN> for Hifi {
         st.to_repeater.push(nu_m);
         st.to_master.push(nu_r);
         [nu_m, nfm, err, cmd, nu_r, beat_m, beat_r, d + d_old]
+    }
+}
+
+impl DiscreteLoop for Hifi {
+    /// `L = G_m A (1 - z^(-2T) R)`.
+    fn open_loop(&self, f: f64) -> Complex64 {
+        let z2t = Complex64::from_polar(1.0, -2.0 * PI * f * (2 * self.delay) as f64 / self.fs);
+        self.gm.sys.response_hz(f)
+            * self.act.sys.response_hz(f)
+            * (1.0 - z2t * self.repeater_tracking(f))
+    }
+
+    fn paths(&self, f: f64) -> Paths {
+        let cl = self.closed_loop(f);
+        // nu_m (1 + L) = nfm - A G [shm - z^-T S nfr + z^-T R shr - (1 + z^-T R) D]
+        let ag = self.act.sys.response_hz(f) * self.gm.sys.response_hz(f) * cl;
+        let zt = Complex64::from_polar(1.0, -2.0 * PI * f * self.delay as f64 / self.fs);
+        let lr = self.repeater_open_loop(f);
+        let (r, s) = (lr / (1.0 + lr), 1.0 / (1.0 + lr));
+        Paths {
+            master_laser: cl,
+            repeater_laser: ag * zt * s,
+            master_shot: -ag,
+            repeater_shot: -ag * zt * r,
+            doppler_one_way: ag * (1.0 + zt * r),
+        }
+    }
+
+    fn repeater_open_loop(&self, f: f64) -> Complex64 {
+        self.act.sys.response_hz(f) * self.gr.sys.response_hz(f)
+    }
+
+    fn repeater_tracking(&self, f: f64) -> Complex64 {
+        let l = self.repeater_open_loop(f);
+        l / (1.0 + l)
+    }
+
+    /// Found by bisection of `|A G_r| = 1` between 1 Hz and Nyquist.
+    fn repeater_crossing(&self) -> Option<(f64, f64)> {
+        let g = |f: f64| self.repeater_open_loop(f).norm() - 1.0;
+        let (mut lo, mut hi) = (1.0, 0.4999 * self.fs);
+        if g(lo) < 0.0 || g(hi) > 0.0 {
+            return None;
+        }
+        for _ in 0..100 {
+            let mid = (lo * hi).sqrt();
+            if g(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let l = self.repeater_open_loop(lo);
+        Some((lo, 180.0 - l.arg().abs().to_degrees()))
+    }
+}
+
+impl Registered for Hifi {
+    const DEFAULT_DURATION_S: f64 = 10.0;
+    const ANALYSIS: AnalysisLoop = AnalysisLoop::Delayed;
+
+    fn sample_rate_hz(sim: &SimSettings) -> f64 {
+        sim.hifi_rate_hz
+    }
+
+    /// Every sample for a run of up to 10 s (the paper's fast runs), else 10 Hz.
+    fn auto_save_rate_hz(duration_s: f64) -> Option<f64> {
+        if duration_s <= 10.0 {
+            None
+        } else {
+            Some(10.0)
+        }
+    }
+
+    /// The high-fidelity model of a two-arm design (two arms or a `[sensor]`) is the
+    /// two-arm model.
+    fn runs_as(asked: Model, sys: &System) -> Result<Model> {
+        Ok(if sys.is_two_arm() {
+            Model::TwoArm
+        } else {
+            asked
+        })
+    }
+
+    fn validate(cfg: &SimConfig) -> Result<()> {
+        cfg.delay_samples().map(|_| ())
+    }
+
+    /// Exact delay `exp(-s tau)`, continuous controller, actuator and repeater loop.
+    fn continuous_open_loop(cfg: &SimConfig, f: f64) -> Complex64 {
+        let a = cfg.actuator.eval_hz(f);
+        let lr = a * cfg.repeater_controller.eval_hz(f);
+        let r = lr / (1.0 + lr);
+        let delay = Complex64::from_polar(1.0, -2.0 * PI * f * cfg.tau_s);
+        cfg.controller.eval_hz(f) * a * (1.0 - delay * r)
     }
 }

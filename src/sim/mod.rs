@@ -4,7 +4,8 @@
 //! - [`SimModel`]: what a model is (its channel set and per-sample step), and [`MODELS`],
 //!   the registry of the models a [`Simulation`] can run;
 //! - [`hifi`] / [`econ`]: the two GRACE-FO models' sample loops; [`two_arm`]: LISA's;
-//! - [`discrete_loop`]: the discrete-time loop responses the simulation realises;
+//! - [`discrete_loop`]: the discrete-time loop responses the simulation realises
+//!   ([`DiscreteLoop`], one impl per model);
 //! - [`sink`]: what a model hands each sample to (channels, frames, run control);
 //! - [`output`]: streaming decimation, `.npz`/CSV writers, manifests, ensembles.
 //!
@@ -12,9 +13,13 @@
 //! [`Simulation::run`] makes fresh states, so one design drives many seeds.
 //!
 //! Adding a model: a new file with a type implementing [`SimModel`] (its channel set of any
-//! width `N`, its state, its `tick`) and a `new(&SimConfig)` constructor, and one line in the
-//! `registry!` call below. Any model can also be driven directly with [`drive`], whatever
-//! its width.
+//! width `N`, its state, its `tick`), [`DiscreteLoop`] (its discrete loop responses) and
+//! [`Registered`] (its default rate and duration, how it fills its [`SimConfig`] from a
+//! [`crate::system::System`], its checks, its continuous loop, the [`AnalysisLoop`] that
+//! judges it), a `new(&SimConfig)` constructor, and one line in the `registry!` call
+//! below: the CLI's `--model`, the run API, the manifests, the bindings and the studies
+//! follow from the registry. Any model can also be driven directly with [`drive`],
+//! whatever its width.
 //!
 //! ```
 //! use armlock::sim::{Model, SimConfig, Simulation, Sources};
@@ -37,6 +42,7 @@ pub mod discrete_loop;
 pub mod econ;
 pub mod hifi;
 pub mod output;
+mod registered;
 pub mod sink;
 pub mod two_arm;
 mod two_arm_input;
@@ -45,6 +51,7 @@ mod width_tests;
 
 pub use config::{DopplerInput, NoiseSpec, SimConfig, Sources};
 pub use discrete_loop::{continuous_open_loop, discrete_open_loop, DiscreteLoop, Paths};
+pub use registered::{AnalysisLoop, Registered};
 
 use crate::Result;
 use config::DopplerCursor;
@@ -63,6 +70,10 @@ pub trait SimModel<const N: usize> {
     /// Indices of channels in the frame the model does not have (filled with NaN): not
     /// saved to a run's files.
     const ABSENT: &'static [usize] = &[];
+    /// Whether [`SimModel::tick`] reads the single-arm Doppler `d` of
+    /// [`SimConfig::doppler`]: a model that takes its Doppler elsewhere (the two-arm model,
+    /// per arm) says `false`, and [`drive`] then passes 0 without evaluating it.
+    const SINGLE_ARM_DOPPLER: bool = true;
     /// A fresh state for noise seed `seed`.
     fn state(&self, seed: u64) -> Self::State;
     /// The Doppler the master beat note holds at the coming sample, given the one-way
@@ -80,7 +91,7 @@ pub struct ModelEntry {
     pub name: &'static str,
     /// The configuration value that selects it.
     pub model: Model,
-    /// One line on what it is.
+    /// One line on what it is (the `--model` help).
     pub summary: &'static str,
     /// Its channel names, in frame order.
     pub channels: &'static [&'static str],
@@ -88,11 +99,20 @@ pub struct ModelEntry {
     pub units: &'static [&'static str],
     /// Indices of the channels it does not have ([`SimModel::ABSENT`]).
     pub absent: &'static [usize],
+    /// Whether it reads the single-arm Doppler of [`SimConfig::doppler`]
+    /// ([`SimModel::SINGLE_ARM_DOPPLER`]).
+    pub single_arm_doppler: bool,
+    /// Simulated time (s) of a run whose request states none
+    /// ([`Registered::DEFAULT_DURATION_S`]).
+    pub default_duration_s: f64,
+    /// The frequency-domain loop it realises ([`Registered::ANALYSIS`]).
+    pub analysis: AnalysisLoop,
 }
 
 /// Declares the registered models (one line each: variant of [`Model`], type, name,
-/// summary): makes the discretised-loops enum, its construction and run dispatch, and the
-/// [`MODELS`] table, so that nothing else lists the models.
+/// summary): makes [`Model`] and its methods (each forwards to the type's [`Registered`]
+/// impl), the discretised-loops enum with its construction, run dispatch and discrete
+/// responses, and the [`MODELS`] table, so that nothing else lists the models.
 macro_rules! registry {
     ($($var:ident => $ty:ty, $name:literal, $summary:literal;)*) => {
         /// Which time-domain model (docs/model.md section 4): one variant per registered
@@ -108,6 +128,60 @@ macro_rules! registry {
                 match self {
                     $(Model::$var => $name,)*
                 }
+            }
+
+            /// Its sample rate (Hz) from a design's simulation settings.
+            pub fn sample_rate_hz(self, sim: &crate::design::SimSettings) -> f64 {
+                match self {
+                    $(Model::$var => <$ty as Registered>::sample_rate_hz(sim),)*
+                }
+            }
+
+            /// The rate a run of `duration_s` is saved at when the request leaves it to
+            /// the model (`None`: every sample).
+            pub fn auto_save_rate_hz(self, duration_s: f64) -> Option<f64> {
+                match self {
+                    $(Model::$var => <$ty as Registered>::auto_save_rate_hz(duration_s),)*
+                }
+            }
+
+            /// The model `sys` runs when asked for this one, or why it cannot
+            /// ([`Registered::runs_as`]).
+            pub fn runs_as(self, sys: &crate::system::System) -> Result<Model> {
+                match self {
+                    $(Model::$var => <$ty as Registered>::runs_as(self, sys),)*
+                }
+            }
+
+            /// Fills the model's own part of `cfg` from `sys` ([`Registered::configure`]).
+            pub(crate) fn configure(
+                self,
+                sys: &crate::system::System,
+                cfg: &mut SimConfig,
+            ) -> Result<()> {
+                match self {
+                    $(Model::$var => <$ty as Registered>::configure(sys, cfg),)*
+                }
+            }
+
+            /// The model's own checks of `cfg` ([`Registered::validate`]).
+            pub(crate) fn validate(self, cfg: &SimConfig) -> Result<()> {
+                match self {
+                    $(Model::$var => <$ty as Registered>::validate(cfg),)*
+                }
+            }
+
+            /// The continuous open loop of `cfg` at `f` Hz
+            /// ([`Registered::continuous_open_loop`]).
+            pub fn continuous_open_loop(self, cfg: &SimConfig, f: f64) -> num_complex::Complex64 {
+                match self {
+                    $(Model::$var => <$ty as Registered>::continuous_open_loop(cfg, f),)*
+                }
+            }
+
+            /// Its registry entry.
+            pub fn entry(self) -> &'static ModelEntry {
+                model_entry(self)
             }
         }
 
@@ -130,6 +204,18 @@ macro_rules! registry {
                     $(Loops::$var(m) => drive(m.as_ref(), cfg, seed, sink, ctl),)*
                 }
             }
+
+            fn discrete(&self) -> &dyn DiscreteLoop {
+                match self {
+                    $(Loops::$var(m) => m.as_ref(),)*
+                }
+            }
+
+            fn any(&self) -> &dyn std::any::Any {
+                match self {
+                    $(Loops::$var(m) => m.as_ref(),)*
+                }
+            }
         }
 
         /// Every model a [`Simulation`] can run, in the CLI's order.
@@ -141,16 +227,22 @@ macro_rules! registry {
                 channels: &<$ty as SimModel<NCHAN>>::CHANNELS.names,
                 units: &<$ty as SimModel<NCHAN>>::CHANNELS.units,
                 absent: <$ty as SimModel<NCHAN>>::ABSENT,
+                single_arm_doppler: <$ty as SimModel<NCHAN>>::SINGLE_ARM_DOPPLER,
+                default_duration_s: <$ty as Registered>::DEFAULT_DURATION_S,
+                analysis: <$ty as Registered>::ANALYSIS,
             },)*
         ];
     };
 }
 
 registry! {
-    Hifi => hifi::Hifi, "hifi", "master and repeater, two-way link with whole-sample delays";
-    Econ => econ::Econ, "econ", "one round-trip arm model, no repeater, no actuator";
+    Hifi => hifi::Hifi, "hifi",
+        "High fidelity: master and repeater, two-way link with whole-sample delays, 100 kHz";
+    Econ => econ::Econ, "econ",
+        "Economized: one round-trip arm model, no repeater, no actuator, 4 kHz";
     TwoArm => two_arm::TwoArm, "two-arm",
-        "LISA: master, two transponders, two arms (Lagrange delays), sensor from both beats";
+        "LISA: master, two transponders, two arms (Lagrange delays), sensor from both beats \
+         (a two-arm design runs it with `hifi` too)";
 }
 
 /// The registered model called `name`, if any.
@@ -188,13 +280,15 @@ impl Simulation {
         &self.cfg
     }
 
-    /// The discrete loop responses this simulation realises.
-    pub fn discrete_loop(&self) -> DiscreteLoop<'_> {
-        match &self.loops {
-            Loops::Hifi(h) => DiscreteLoop::Hifi(h),
-            Loops::Econ(e) => DiscreteLoop::Econ(e),
-            Loops::TwoArm(t) => DiscreteLoop::TwoArm(t),
-        }
+    /// The discrete loop responses this simulation realises (its model's [`DiscreteLoop`]).
+    pub fn discrete_loop(&self) -> &dyn DiscreteLoop {
+        self.loops.discrete()
+    }
+
+    /// The discretised model itself if it is an `M` (`sim.model::<two_arm::TwoArm>()`), for
+    /// what only that model has.
+    pub fn model<M: 'static>(&self) -> Option<&M> {
+        self.loops.any().downcast_ref()
     }
 
     /// Runs with noise seed `seed` (the configuration's `seed` is not used here), pushing
@@ -228,7 +322,13 @@ fn stretch<const CLOSED: bool, const N: usize, M: SimModel<N>, S: FrameSink<N>>(
 ) -> Result<Option<Outcome>> {
     let inside = |x: f64| x.abs() <= guard;
     while *n < end {
-        let f = model.tick::<CLOSED>(st, dop.next_value(), hold);
+        // (a constant: the branch is compiled away)
+        let d = if M::SINGLE_ARM_DOPPLER {
+            dop.next_value()
+        } else {
+            0.0
+        };
+        let f = model.tick::<CLOSED>(st, d, hold);
         sink.push(&f)?;
         // (a constant list: unrolled, the indices known at compile time)
         for &i in M::CHANNELS.guarded {
@@ -261,7 +361,15 @@ pub fn drive<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
     let guard = cfg.guard_hz;
     let fs = cfg.sample_rate_hz;
     let mut st = model.state(seed);
-    let mut dop = DopplerCursor::new(&cfg.doppler, fs);
+    // A model without single-arm Doppler gets a zero cursor (never advanced; re-anchored
+    // once per block, at no cost that matters).
+    let zero = DopplerInput::ZERO;
+    let input = if M::SINGLE_ARM_DOPPLER {
+        &cfg.doppler
+    } else {
+        &zero
+    };
+    let mut dop = DopplerCursor::new(input, fs);
     let mut hold = 0.0;
     let mut n = 0u64;
     while n < total {

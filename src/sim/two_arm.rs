@@ -23,6 +23,7 @@
 //! sensor filters start at the lock), `beat_13`, `beat_12`, `doppler_13`, `doppler_12`.
 
 use super::config::{stream, SimConfig};
+use super::discrete_loop::{DiscreteLoop, Paths};
 use super::hifi::draw;
 use super::sink::{ChannelSet, Frame, NCHAN};
 pub use super::two_arm_input::{
@@ -282,6 +283,8 @@ impl TwoArm {
 impl SimModel<NCHAN> for TwoArm {
     type State = TwoArmState;
     const CHANNELS: ChannelSet<NCHAN> = TWO_ARM_CHANNELS;
+    // Each arm's Doppler is the model's own (`TwoArmSpec::doppler`).
+    const SINGLE_ARM_DOPPLER: bool = false;
 
     fn state(&self, seed: u64) -> TwoArmState {
         let [d13, d12] = self.round_trip;
@@ -348,5 +351,26 @@ impl SimModel<NCHAN> for TwoArm {
         };
         st.cmd[ni & m] = cmd;
         [nu, nf, sensor, cmd, beat13, beat12, d13, d12]
+    }
+}
+
+impl DiscreteLoop for TwoArm {
+    fn open_loop(&self, f: f64) -> Complex64 {
+        TwoArm::open_loop(self, f)
+    }
+
+    fn paths(&self, f: f64) -> Paths {
+        // nu (1 + L) = nf - G Z_D (a n_13 + b n_12), n_1j the sensing noise of arm
+        // 1j (master phasemeter minus far one) or minus its Doppler error.
+        let cl = self.closed_loop(f);
+        let (g, [a, b], zd) = self.parts(f);
+        let gz = g * zd * cl;
+        Paths {
+            master_laser: cl,
+            repeater_laser: Complex64::new(0.0, 0.0),
+            master_shot: -gz * a,
+            repeater_shot: -gz * b,
+            doppler_one_way: gz * a,
+        }
     }
 }

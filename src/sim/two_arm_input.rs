@@ -1,9 +1,15 @@
 //! The two-arm part of a [`super::SimConfig`]: sensor, arms, loop delay and the Doppler of
-//! each arm (constants, polynomials in time, or a CSV series), with their checks.
+//! each arm (constants, polynomials in time, or a CSV series), with their checks; and the
+//! model's registration ([`Registered`]: how a [`System`] configures it).
 
-use crate::design::ArmDopplerSpec;
-use crate::sensor::{AnySensor, Arms};
+use super::config::SimConfig;
+use super::registered::{AnalysisLoop, Registered};
+use super::two_arm::TwoArm;
+use crate::design::{ArmDopplerSpec, SimSettings};
+use crate::sensor::{AnySensor, Arms, TwoArmLoop};
+use crate::system::System;
 use crate::{Error, Result};
+use num_complex::Complex64;
 use std::sync::Arc;
 
 /// The longest round trip the model accepts, in samples: 2^25 (336 s at 100 kHz), so each
@@ -228,4 +234,54 @@ pub fn read_csv(
         source: format!("{path} column {c}"),
     };
     Ok([series(a, &columns[0]), series(b, &columns[1])])
+}
+
+/// The two-arm model's registration: its configuration from a [`System`] is the sensor,
+/// arms, loop delays and `[doppler]` per arm of the system (here, with the rest of its
+/// configuration, so that its per-sample file holds the loop only).
+impl Registered for TwoArm {
+    const DEFAULT_DURATION_S: f64 = 10.0;
+    const ANALYSIS: AnalysisLoop = AnalysisLoop::TwoArm;
+
+    fn sample_rate_hz(sim: &SimSettings) -> f64 {
+        sim.hifi_rate_hz
+    }
+
+    /// The system's sensor on its arms (a one-arm design: the single sensor on both halves
+    /// of its arm), its loop delays and the design's `[doppler]` per arm.
+    fn configure(sys: &System, cfg: &mut SimConfig) -> Result<()> {
+        cfg.two_arm = Some(TwoArmSpec {
+            sensor: sys.sensor.clone(),
+            arms: sys.sensor_arms,
+            loop_delay_s: sys.loop_delay_s,
+            doppler: arm_doppler(sys.design.arm_doppler.as_ref(), &sys.design.origin)?,
+        });
+        Ok(())
+    }
+
+    fn validate(cfg: &SimConfig) -> Result<()> {
+        match &cfg.two_arm {
+            Some(t) => t.validate(cfg.sample_rate_hz, cfg.duration_s),
+            None => Err(Error::input(
+                "simulation: two_arm",
+                "the two-arm model needs its sensor, arms and delays (SimConfig::two_arm)",
+            )),
+        }
+    }
+
+    /// The continuous two-arm loop `G P_k exp(-s tau_loop)` (NaN without the two-arm part
+    /// or when it cannot be built).
+    fn continuous_open_loop(cfg: &SimConfig, f: f64) -> Complex64 {
+        match &cfg.two_arm {
+            Some(t) => TwoArmLoop::new(
+                cfg.controller.clone(),
+                t.sensor.clone(),
+                t.arms,
+                t.loop_delay_s,
+            )
+            .map(|lp| lp.open_loop(f))
+            .unwrap_or(Complex64::new(f64::NAN, f64::NAN)),
+            None => Complex64::new(f64::NAN, f64::NAN),
+        }
+    }
 }

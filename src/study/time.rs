@@ -19,7 +19,7 @@
 use crate::design::Design;
 use crate::run::{simulate_in_memory, DopplerSource, SaveRate, Seeds, SimulateRequest};
 use crate::sim::sink::{Control, Outcome};
-use crate::sim::Model;
+use crate::sim::{AnalysisLoop, Model};
 use crate::spectral::{chi2_quantile_wh, welch, Detrend, WelchConfig};
 use crate::system::System;
 use crate::{Error, Result};
@@ -39,12 +39,10 @@ pub struct TimeSettings {
 }
 
 impl TimeSettings {
+    /// The registered model of that name; econ for any other (the sweep accepts econ and
+    /// hifi only).
     fn model(&self) -> Model {
-        if self.model == "hifi" {
-            Model::Hifi
-        } else {
-            Model::Econ
-        }
+        crate::sim::model_named(&self.model).map_or(Model::Econ, |e| e.model)
     }
 }
 
@@ -120,10 +118,7 @@ impl TimeMetrics {
 
 /// Runs `design` per `t` and measures it.
 pub fn time_metrics(design: &Design, t: &TimeSettings) -> TimeMetrics {
-    let fs = match t.model() {
-        Model::Hifi | Model::TwoArm => design.sim.hifi_rate_hz,
-        Model::Econ => design.sim.econ_rate_hz,
-    };
+    let fs = t.model().sample_rate_hz(&design.sim);
     // Enough rate for the band (the decimator's passband is 0.4 of its output rate).
     let rate = (t.band.1 / 0.4 * 1.25).max(10.0);
     let req = SimulateRequest {
@@ -324,12 +319,15 @@ pub fn locked_spectrum(
 }
 
 /// The predicted locked ASD of the master laser (Hz/sqrt(Hz)) at `f` for `model` (see
-/// [`LockedSpectrum::predicted`]).
+/// [`LockedSpectrum::predicted`]): the noise budget on the frequency-domain loop the model
+/// realises ([`crate::sim::Registered::ANALYSIS`]).
 pub fn predicted_asd(sys: &System, model: Model, f: &[f64]) -> Vec<f64> {
     let inputs = sys.budget_inputs();
-    match model {
-        Model::Hifi => crate::response::budget::noise_budget(&sys.delayed_loop(), &inputs, f).total,
-        Model::Econ => match sys.econ_loop() {
+    match model.entry().analysis {
+        AnalysisLoop::Delayed => {
+            crate::response::budget::noise_budget(&sys.delayed_loop(), &inputs, f).total
+        }
+        AnalysisLoop::Economized => match sys.econ_loop() {
             Some(lp) => {
                 let b = crate::response::budget::noise_budget(&lp, &inputs, f);
                 b.curve("master_laser")
@@ -341,6 +339,6 @@ pub fn predicted_asd(sys: &System, model: Model, f: &[f64]) -> Vec<f64> {
             None => vec![f64::NAN; f.len()],
         },
         // (the two-arm prediction is the model's own, `sim::two_arm::TwoArm::predicted_asd`)
-        Model::TwoArm => vec![f64::NAN; f.len()],
+        AnalysisLoop::TwoArm => vec![f64::NAN; f.len()],
     }
 }

@@ -129,8 +129,8 @@ fn long_arm_delay_line_is_allocated_once_and_delays_a_tone() {
 mod two_arm {
     use armlock::design::Design;
     use armlock::sim::sink::{Control, Frame, FrameSink, Outcome, VecSink};
-    use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput};
-    use armlock::sim::{DiscreteLoop, Model, SimConfig, Simulation, Sources};
+    use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput, TwoArm};
+    use armlock::sim::{Model, SimConfig, Simulation, Sources};
     use armlock::spectral::{chi2_quantile_wh, welch, Detrend, WelchConfig};
     use std::time::Instant;
 
@@ -240,7 +240,7 @@ mod two_arm {
         // Bilinear warping ~ (pi f/fs)^2/3 and the Lagrange error are far below 1e-6 up to
         // 1 Hz, so there the discrete loop the model realises equals TwoArmLoop.
         let sim = Simulation::new(&lisa(1.0)).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("a two-arm design runs the two-arm model")
         };
         assert!((t.loop_delay_samples() - 1.2305164769729844).abs() < 1e-9);
@@ -292,7 +292,7 @@ mod two_arm {
         // arms against TwoArmLoop: same gain at 3 mHz and lower UGF, a last crossing moved by
         // the warping of tan(pi f/fs) and the interpolator's droop.
         let sim = Simulation::new(&lisa(1.0)).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("two-arm")
         };
         let c = t.continuous_loop();
@@ -322,7 +322,7 @@ mod two_arm {
     fn headline_1000_s_run() {
         let cfg = lisa(1000.0);
         let sim = Simulation::new(&cfg).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("two-arm")
         };
         let skip = (700.0 * cfg.sample_rate_hz) as u64;
@@ -407,7 +407,7 @@ mod two_arm {
         // loop settles over several 33 s round trips).
         let cfg = lisa(250.0);
         let sim = Simulation::new(&cfg).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("two-arm")
         };
         let skip = (100.0 * cfg.sample_rate_hz) as u64;
