@@ -282,7 +282,8 @@ impl System {
     /// says, unless it is econ), with its sensor, arms, loop delays and `[doppler]` per arm;
     /// `Model::TwoArm` on a one-arm design runs the single sensor on both halves of its arm.
     /// An error for the economized model of a design without an economized controller, or for
-    /// a two-arm design's econ model.
+    /// a two-arm design's econ model. (The common part is set here; which model runs and its
+    /// own part are the model's: [`crate::sim::Registered::runs_as`] and `configure`.)
     pub fn sim_config(&self, model: Model, duration_s: f64, seed: u64) -> Result<SimConfig> {
         let model = model.runs_as(self)?;
         let (laser, shot) = (self.noise.of::<Laser>(), self.noise.of::<Shot>());

@@ -135,3 +135,55 @@ fn guarded_channel_of_another_width_stops_the_run() {
     );
     assert_eq!(sink.frames.len(), 1, "the diverging frame is pushed first");
 }
+
+/// `Tones` that declares it takes no single-arm Doppler.
+struct OwnDoppler(Tones);
+
+impl SimModel<3> for OwnDoppler {
+    type State = u64;
+    const CHANNELS: ChannelSet<3> = Tones::CHANNELS;
+    const SINGLE_ARM_DOPPLER: bool = false;
+    fn state(&self, seed: u64) -> u64 {
+        self.0.state(seed)
+    }
+    fn beat_doppler(&self, st: &u64, d: f64) -> f64 {
+        self.0.beat_doppler(st, d)
+    }
+    fn tick<const CLOSED: bool>(&self, n: &mut u64, d: f64, hold: f64) -> [f64; 3] {
+        self.0.tick::<CLOSED>(n, d, hold)
+    }
+}
+
+#[test]
+fn a_model_without_single_arm_doppler_is_handed_none() {
+    let mut cfg = config(0.5);
+    let (offset, amp, period) = (3.0e3, 2.0e3, 0.1);
+    cfg.doppler = super::DopplerInput::Analytic {
+        offset_hz: offset,
+        amplitude_hz: amp,
+        period_s: period,
+        phase_rad: 0.0,
+    };
+    let fs = cfg.sample_rate_hz;
+    let run = |with: bool| {
+        let mut sink = super::sink::VecSink::<3>::default();
+        let tones = Tones { fs };
+        let r = if with {
+            drive(&tones, &cfg, 1, &mut sink, Control::default())
+        } else {
+            drive(&OwnDoppler(tones), &cfg, 1, &mut sink, Control::default())
+        };
+        assert_eq!(r.unwrap(), Outcome::Completed);
+        sink.frames
+    };
+    let (read, skipped) = (run(true), run(false));
+    assert_eq!(read.len() as u64, cfg.samples());
+    // The Doppler channel: the analytic input (the rotating phasor stays within 1e-6 Hz of
+    // the sine over a block), or exactly zero for a model that reads its own.
+    for (n, (a, b)) in read.iter().zip(&skipped).enumerate() {
+        let want = offset + amp * (2.0 * PI * n as f64 / fs / period).sin();
+        assert!((a[2] - want).abs() < 1e-6, "{n}: {} vs {want}", a[2]);
+        assert_eq!(b[2], 0.0, "{n}");
+        assert_eq!((a[0], a[1]), (b[0], b[1]), "{n}");
+    }
+}

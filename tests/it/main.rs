@@ -52,6 +52,7 @@ mod response_pulling;
 mod run_api;
 mod sim_doppler;
 mod sim_link;
+mod sim_registry;
 mod sim_spectra;
 mod sim_table2;
 mod simulate_cli;
