@@ -27,7 +27,7 @@ use crate::design::Design;
 use crate::plot::{Color, Figure, Legend, Panel, Series};
 use crate::sim::sink::{Control, Frame, FrameSink, Outcome};
 use crate::sim::two_arm::{ch2, TwoArm};
-use crate::sim::{DiscreteLoop, Model, SimConfig, Simulation};
+use crate::sim::{Model, SimConfig, Simulation};
 use crate::spectral::{welch, Detrend, WelchConfig};
 use crate::{Error, Result};
 use num_complex::Complex64;
@@ -246,7 +246,7 @@ pub fn time_domain(
         .map(|s| s.arms)
         .ok_or_else(|| Error::failed(format!("{DESIGN}: not a two-arm design")))?;
     let sim = Simulation::new(&cfg)?;
-    let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+    let Some(t) = sim.model::<TwoArm>() else {
         return Err(Error::failed(format!(
             "{DESIGN}: not run by the two-arm model"
         )));

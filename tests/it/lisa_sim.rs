@@ -130,8 +130,8 @@ mod two_arm {
     use armlock::design::Design;
     use armlock::report::lisa_sim::{band_rel_sigma, comb_averaged_psd, Startup};
     use armlock::sim::sink::{Control, Frame, FrameSink, Outcome, VecSink};
-    use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput};
-    use armlock::sim::{DiscreteLoop, Model, SimConfig, Simulation, Sources};
+    use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput, TwoArm};
+    use armlock::sim::{Model, SimConfig, Simulation, Sources};
     use armlock::spectral::{chi2_quantile_wh, welch, Detrend, WelchConfig};
     use std::time::Instant;
 
@@ -241,7 +241,7 @@ mod two_arm {
     fn headline_1000_s_run() {
         let cfg = lisa(1000.0);
         let sim = Simulation::new(&cfg).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("two-arm")
         };
         let skip = (700.0 * cfg.sample_rate_hz) as u64;
@@ -358,7 +358,7 @@ mod two_arm {
         let mut cfg = SimConfig::from_design(&d, Model::TwoArm, 250.0, 1).expect("config");
         cfg.lock_time_s = 0.0;
         let sim = Simulation::new(&cfg).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("two-arm")
         };
         let skip_s = 100.0;

@@ -5,7 +5,8 @@
 
 use armlock::design::Design;
 use armlock::sensor::Sensor;
-use armlock::sim::{DiscreteLoop, Model, SimConfig, Simulation};
+use armlock::sim::two_arm::TwoArm;
+use armlock::sim::{Model, SimConfig, Simulation};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -19,7 +20,7 @@ fn discrete_loop_matches_the_continuous_one_in_band() {
     // Bilinear warping ~ (pi f/fs)^2/3 and the Lagrange error are far below 1e-6 up to
     // 1 Hz, so there the discrete loop the model realises equals TwoArmLoop.
     let sim = Simulation::new(&lisa("lisa-mdal")).unwrap();
-    let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+    let Some(t) = sim.model::<TwoArm>() else {
         panic!("a two-arm design runs the two-arm model")
     };
     assert!((t.loop_delay_samples() - 1.2305164769729844).abs() < 1e-9);
@@ -95,7 +96,7 @@ fn discrete_loop_is_the_continuous_one_warped_and_delayed() {
         let spec = cfg.two_arm.clone().unwrap();
         let fs = cfg.sample_rate_hz;
         let sim = Simulation::new(&cfg).unwrap();
-        let DiscreteLoop::TwoArm(t) = sim.discrete_loop() else {
+        let Some(t) = sim.model::<TwoArm>() else {
             panic!("two-arm")
         };
         // The prediction, from the continuous pieces only: controller and sensor mapping at
