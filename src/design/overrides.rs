@@ -1,5 +1,6 @@
 //! `--set KEY=VALUE` edits of a design (`stages.G0.k=6`, `stages.G4.poles_hz=[0.001,0.001]`,
-//! `link.tau_s=2e-3`, `stages.G3.branches[2].k=300`).
+//! `link.tau_s=2e-3`, `stages.G3.branches[2].k=300`, `arms[1].tau_s=8.34` or
+//! `arms.1.tau_s=8.34`).
 //!
 //! An edit is applied to the design's TOML *document*, not to the parsed structs: the text is
 //! parsed to a [`toml::Table`], the dotted key is set to the value (read as a TOML value; a
@@ -45,7 +46,9 @@ pub fn parse_value(value: &str) -> Value {
     }
 }
 
-/// One segment of a key path: a table key or an array index (`branches[2]`).
+/// One segment of a key path: a table key or an array index (`branches[2]`; a numeric
+/// segment under an array is an index too: `arms.1.tau_s` is `arms[1].tau_s`).
+#[derive(Clone, Copy)]
 enum Seg<'a> {
     Key(&'a str),
     Index(usize),
@@ -96,6 +99,12 @@ fn set_in(cur: &mut Value, segs: &[Seg], path: String, value: Value, origin: &st
     let (seg, rest) = segs.split_first().expect("at least one segment");
     match seg {
         Seg::Key(k) => {
+            if let (true, Ok(n)) = (cur.is_array(), k.parse::<usize>()) {
+                let segs: Vec<Seg> = std::iter::once(Seg::Index(n))
+                    .chain(rest.iter().copied())
+                    .collect();
+                return set_in(cur, &segs, path, value, origin);
+            }
             let in_stages = path == "stages";
             let path = if path.is_empty() {
                 (*k).to_string()
@@ -291,6 +300,25 @@ mod tests {
         assert_eq!(parse_value("2e-3"), Value::Float(2e-3));
         assert_eq!(parse_value("zpk"), Value::String("zpk".into()));
         assert!(parse_value("[0.001, 0.001]").is_array());
+    }
+
+    /// An array of tables is indexed either way; a wrong index names the array's length.
+    #[test]
+    fn arms_are_indexed_with_brackets_or_a_numeric_segment() {
+        let d = Design::preset("lisa-mdal-e-2.5gm").unwrap();
+        for key in ["arms[1].tau_s", "arms.1.tau_s"] {
+            let e = d.with_overrides(&[(key.into(), "8.34".into())]).unwrap();
+            assert_eq!(e.arms[1].tau_s, 8.34, "{key}");
+            assert_eq!(e.arms[0].tau_s, d.arms[0].tau_s, "{key}");
+        }
+        let err = d
+            .with_overrides(&[("arms.2.tau_s".into(), "1".into())])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("arms[2]") && err.contains("2 entries"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -10,6 +10,12 @@
 //!   ([`crate::response::pulling_from_series_detrended`]), but with the day's periodogram
 //!   computed once ([`PullingSpectrum`]) and its high bins summed in narrow log bands, so a
 //!   design costs about 1500 evaluations of `G/(1+L)` instead of one per FFT bin.
+//!
+//! A design that `analyze` scans ([`System::needs_scan`]: two arms, a sensor, a long arm) gets
+//! the same null-aware scan as `analyze` ([`crate::response::scan`]: every crossing, the exact
+//! Nyquist verdict), seconds per design rather than milliseconds; its pulling and growing
+//! pole are not computed (the shipped GRACE day does not apply, and no Pade approximant
+//! holds 10^5 nulls).
 
 use crate::design::Design;
 use crate::link::DopplerSeries;
@@ -18,6 +24,7 @@ use crate::response::margins::margins_on_grid;
 use crate::response::{db, growing_poles, nyquist, Loop, MarginSettings};
 use crate::system::System;
 use crate::Result;
+use num_complex::Complex64;
 use realfft::RealFftPlanner;
 use serde::{Deserialize, Serialize};
 
@@ -222,8 +229,12 @@ pub fn design_metrics(d: &Design, s: &MetricSettings) -> Metrics {
     }
 }
 
-/// The metrics of a system's delayed loop.
+/// The metrics of a system's delayed loop (for a two-arm or long-arm design, of its scanned
+/// loop: [`scan_metrics`]).
 pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
+    if sys.needs_scan() {
+        return scan_metrics(sys, s);
+    }
     let lp = sys.delayed_loop();
     let (grid, nulls) = metric_grid(&lp, s.points_per_decade);
     let ms = MarginSettings {
@@ -242,7 +253,7 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
     out.nulls_bridged = Some(m.nulls_bridged);
     out.max_enhancement_db = Some(m.peak_noise_enhancement.db);
     out.max_enhancement_hz = Some(m.peak_noise_enhancement.f);
-    let (fs, sdb) = min_suppression(&lp, s.band);
+    let (fs, sdb) = min_suppression(|f| lp.open_loop(f), s.band);
     out.min_suppression_db = Some(sdb);
     out.min_suppression_hz = Some(fs);
     out.pulling_hz = s.pulling.as_ref().map(|p| p.pulling(&lp));
@@ -263,6 +274,40 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
             out.status = Status::Undecided;
             out.message = e.to_string();
         }
+    }
+    out
+}
+
+/// The metrics of a design `analyze` scans: the loop `G P_k exp(-s tau_loop)` of its arms and
+/// sensor walked by [`crate::response::scan::scan`] with `analyze`'s settings, so a sweep row
+/// carries `analyze`'s crossings, margins, amplification and verdict. `nulls_bridged`,
+/// `pulling_hz` and the growing pole are left empty (see the module documentation).
+pub fn scan_metrics(sys: &System, s: &MetricSettings) -> Metrics {
+    use crate::response::scan::{scan, ScanSettings};
+    let lp = match sys.two_arm_loop() {
+        Ok(lp) => lp,
+        Err(e) => return Metrics::failed(Status::Invalid, e.to_string()),
+    };
+    let r = match scan(&lp, &ScanSettings::default(), &|_, _| {}) {
+        Ok(r) => r,
+        Err(e) => return Metrics::failed(Status::Undecided, e.to_string()),
+    };
+    let mut out = Metrics::failed(Status::Ok, "");
+    out.stable = Some(r.stable);
+    out.lower_ugf_hz = r.lower_ugf.map(|c| c.f);
+    out.lower_pm_deg = r.lower_ugf.map(|c| c.phase_margin_deg);
+    out.upper_ugf_hz = r.upper_ugf.map(|c| c.f);
+    out.min_pm_deg = r.worst.first().map(|c| c.phase_margin_deg);
+    out.min_pm_hz = r.worst.first().map(|c| c.f);
+    out.crossings = usize::try_from(r.crossings).ok();
+    out.max_enhancement_db = Some(db(r.max_amplification));
+    out.max_enhancement_hz = Some(r.max_amplification_f);
+    let (fs, sdb) = min_suppression(|f| lp.open_loop(f), s.band);
+    out.min_suppression_db = Some(sdb);
+    out.min_suppression_hz = Some(fs);
+    if !r.stable {
+        out.status = Status::Unstable;
+        out.message = format!("Nyquist: {} encirclements of -1", r.encirclements);
     }
     out
 }
@@ -304,8 +349,8 @@ pub fn metric_grid(lp: &Loop, per_decade: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// The smallest `|1 + L|` in `band` (Hz): 60 points per decade, then a golden-section
 /// search in `ln f` around the smallest. Returns `(f, dB)`.
-fn min_suppression(lp: &Loop, band: (f64, f64)) -> (f64, f64) {
-    let h = |u: f64| (1.0 + lp.open_loop(u.exp())).norm();
+fn min_suppression(open_loop: impl Fn(f64) -> Complex64, band: (f64, f64)) -> (f64, f64) {
+    let h = |u: f64| (1.0 + open_loop(u.exp())).norm();
     let mut pts = logspace(band.0, band.1, 60);
     // logspace's ends go through exp(ln x): pin them to the band's edges.
     pts[0] = band.0;

@@ -62,4 +62,5 @@ mod spectral_stitch;
 mod spectral_welch;
 mod split_checks;
 mod study;
+mod study_lisa;
 mod tune;
