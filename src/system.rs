@@ -244,10 +244,10 @@ impl System {
     /// has no loop for `model`.
     pub fn stability_warning(&self, model: Model) -> Result<Option<String>> {
         if model == Model::TwoArm || (model == Model::Hifi && self.needs_scan()) {
-            let r = crate::response::scan::scan(
+            // The verdict alone: the scan's walk without refining its crossings.
+            let r = crate::response::scan::verdict(
                 &self.two_arm_loop()?,
                 &crate::response::scan::ScanSettings::default(),
-                &|_, _| {},
             )?;
             return Ok((!r.stable).then(|| unstable(&self.design.name, model, r.encirclements)));
         }

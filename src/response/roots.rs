@@ -3,8 +3,20 @@
 /// Brent's root finder on `[a, b]` where `f(a)` and `f(b)` have opposite signs (or one is 0).
 /// Returns the root to an absolute tolerance `tol` in the argument.
 pub(crate) fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
+    let (fa, fb) = (f(a), f(b));
+    brent_root_from(f, (a, fa), (b, fb), tol)
+}
+
+/// [`brent_root`] given `f(a)` and `f(b)` (the scan has them from its walk: two evaluations
+/// saved per crossing, same result).
+pub(crate) fn brent_root_from(
+    mut f: impl FnMut(f64) -> f64,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+    tol: f64,
+) -> f64 {
     let (mut a, mut b) = (a, b);
-    let (mut fa, mut fb) = (f(a), f(b));
+    let (mut fa, mut fb) = (fa, fb);
     if fa == 0.0 {
         return a;
     }

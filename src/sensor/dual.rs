@@ -11,6 +11,18 @@ fn re(x: f64) -> Complex64 {
     Complex64::new(x, 0.0)
 }
 
+/// `q / (s dtau)`; on the imaginary axis (the scan's every sample) without a complex
+/// division: `q / (i y) = (Im q - i Re q) / y`.
+#[inline]
+fn over_s_dtau(q: Complex64, s: Complex64, dtau: f64) -> Complex64 {
+    if s.re == 0.0 {
+        let y = s.im * dtau;
+        Complex64::new(q.im / y, -q.re / y)
+    } else {
+        q / (s * dtau)
+    }
+}
+
 /// Table 5's common-arm crossover `F_C(s) = g_a g_b (s + z_b) / (s (s + p_b))` for the mean
 /// round trip `tbar` (s): `g_a = 1/tbar`, `z_b = 2 pi 5/(13 tbar)`, `p_b = 2 pi 5/(2 tbar)`,
 /// `g_b = p_b/z_b` (roots in rad/s). Its `1/s` makes `F_C P_+ -> 2` at DC.
@@ -90,7 +102,7 @@ impl Sensor for Dual {
     }
     #[inline]
     fn mapping(&self, s: Complex64) -> [Complex64; 2] {
-        let q = self.fe.eval(s) / (s * self.dtau);
+        let q = over_s_dtau(self.fe.eval(s), s, self.dtau);
         [1.0 - q, 1.0 + q]
     }
     fn mapping_bound(&self, w: f64) -> Option<f64> {
@@ -160,7 +172,7 @@ impl Mdal {
     pub fn h(&self, s: Complex64) -> (Complex64, Complex64) {
         let [fc, fd, e] = &self.fast;
         let fd = fd.eval(s);
-        (fc.eval(s) + fd, e.eval(s) * fd / (s * self.dtau))
+        (fc.eval(s) + fd, over_s_dtau(e.eval(s) * fd, s, self.dtau))
     }
 }
 

@@ -100,10 +100,12 @@ pub fn parse_csv(text: &str, origin: &str, channels: &[String]) -> Result<Vec<(S
         if !more {
             break;
         }
-        let line = rec.position().map_or(0, |p| line_at(text, p.byte()));
         for (k, &i) in idx.iter().enumerate() {
             let cell = rec.get(i).unwrap_or("");
             let v: f64 = cell.parse().map_err(|_| {
+                // The line only on failure: counting line ends from the start of the text
+                // for every record made reading quadratic (22 000 rows took 10 s).
+                let line = rec.position().map_or(0, |p| line_at(text, p.byte()));
                 Error::input(
                     format!("{origin}:{line}"),
                     format!(

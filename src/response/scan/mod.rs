@@ -32,9 +32,11 @@
 //! **Amplification.** `max |1/(1+L)|` is refined by Brent over the two intervals around each
 //! of the 16 largest sampled local maxima (per-decade values are sampled, not refined).
 
-use super::roots::{brent_min, brent_root};
-use super::{Arm, Loop};
-use crate::sensor::{tail_bound, Sensor, TwoArmLoop};
+mod open_loop;
+
+pub use open_loop::OpenLoop;
+
+use super::roots::{brent_min, brent_root_from};
 use crate::{Error, Result};
 use num_complex::Complex64;
 use serde::Serialize;
@@ -45,113 +47,6 @@ use std::f64::consts::PI;
 /// half plane (no crossing, no winding); 0.8 leaves room for `B` to grow between two log
 /// steps (a rise from 0.8 to 1 within 1.2 % in frequency needs a log-slope near 20).
 const ENVELOPE_SKIP: f64 = 0.8;
-
-/// A loop the scan can walk.
-pub trait OpenLoop {
-    /// `(L(f), B(f))`: the open loop at `f` Hz and a delay-free envelope `B >= |L|` that varies
-    /// slowly (no delay terms).
-    fn eval_env(&self, f: f64) -> (Complex64, f64);
-    /// The controller `G` at `f` Hz (for the named-frequency table).
-    fn controller_at(&self, f: f64) -> Complex64;
-    /// The loop's longest delay (s), which sets the fine step.
-    fn max_delay(&self) -> f64;
-    /// A bound on `|L(i w')|` for all `w' >= w` (rad/s), or `None` if none at `w`.
-    fn tail(&self, w: f64) -> Option<f64>;
-    /// The largest root magnitude (rad/s) in the rational parts, where the tail search starts.
-    fn roots_max(&self) -> f64;
-    /// Poles of the open loop's rational parts that could make it unstable by itself (P != 0),
-    /// i.e. every pole not known to be cancelled.
-    fn open_loop_poles(&self) -> Vec<Complex64>;
-}
-
-fn max_norm(v: &[Complex64]) -> f64 {
-    v.iter().map(|z| z.norm()).fold(0.0, f64::max)
-}
-
-fn zeros_of(h: &crate::lti::Lti) -> Vec<Complex64> {
-    use crate::lti::Lti;
-    match h {
-        Lti::Zpk { zeros, .. } => zeros.clone(),
-        Lti::Sum(v) | Lti::Product(v) => v.iter().flat_map(zeros_of).collect(),
-    }
-}
-
-impl OpenLoop for Loop {
-    #[inline]
-    fn eval_env(&self, f: f64) -> (Complex64, f64) {
-        let s = Complex64::new(0.0, 2.0 * PI * f);
-        let g = self.controller.eval(s);
-        let l = g * self.arm_at(s);
-        let env = match self.arm {
-            Arm::Delay { .. } => 2.0 * g.norm(),
-            _ => l.norm(),
-        };
-        (l, env)
-    }
-    fn controller_at(&self, f: f64) -> Complex64 {
-        self.controller.eval_hz(f)
-    }
-    fn max_delay(&self) -> f64 {
-        self.arm.tau().unwrap_or(0.0) + self.extra_delay.abs()
-    }
-    fn tail(&self, w: f64) -> Option<f64> {
-        let a = match &self.arm {
-            Arm::Delay { .. } => 2.0,
-            Arm::Rational(t) => tail_bound(t, w)?,
-            Arm::Unity => 1.0,
-        };
-        Some(tail_bound(&self.controller, w)? * a)
-    }
-    fn roots_max(&self) -> f64 {
-        let mut r = max_norm(&self.controller.poles()).max(max_norm(&zeros_of(&self.controller)));
-        if let Arm::Rational(t) = &self.arm {
-            r = r.max(max_norm(&t.poles())).max(max_norm(&zeros_of(t)));
-        }
-        r
-    }
-    fn open_loop_poles(&self) -> Vec<Complex64> {
-        let mut p = self.controller.poles();
-        if let Arm::Rational(t) = &self.arm {
-            p.extend(t.poles());
-        }
-        p
-    }
-}
-
-impl OpenLoop for TwoArmLoop {
-    #[inline]
-    fn eval_env(&self, f: f64) -> (Complex64, f64) {
-        // |P_k| = |(a + b) - a e^{-2 s tau_13} - b e^{-2 s tau_12}| <= |a + b| + |a| + |b|.
-        let (g, [a, b], _, l) = self.parts_hz(f);
-        (l, g.norm() * ((a + b).norm() + a.norm() + b.norm()))
-    }
-    fn controller_at(&self, f: f64) -> Complex64 {
-        self.controller().eval_hz(f)
-    }
-    fn max_delay(&self) -> f64 {
-        self.arms().max_round_trip() + self.loop_delay()
-    }
-    fn tail(&self, w: f64) -> Option<f64> {
-        Some(tail_bound(self.controller(), w)? * self.sensor().mapping_bound(w)? * 2.0)
-    }
-    fn roots_max(&self) -> f64 {
-        let g = self.controller();
-        let mut r = max_norm(&g.poles()).max(max_norm(&zeros_of(g)));
-        for h in self.sensor().filters() {
-            r = r.max(max_norm(&h.poles())).max(max_norm(&zeros_of(h)));
-        }
-        r
-    }
-    fn open_loop_poles(&self) -> Vec<Complex64> {
-        // A sensor filter's pole at the origin (F_C's 1/s, the dual's 1/(s dtau)) multiplies
-        // P_+ or P_-, both zero at s = 0: cancelled, so not counted.
-        let mut p = self.controller().poles();
-        for h in self.sensor().filters() {
-            p.extend(h.poles().into_iter().filter(|z| z.norm() != 0.0));
-        }
-        p
-    }
-}
 
 /// Settings of [`scan`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -314,6 +209,18 @@ impl Acc<'_> {
     }
 }
 
+/// `|z|` as `sqrt(re^2 + im^2)`: `hypot` (what `Complex64::norm` calls) was 13 % of a LISA
+/// scan; it is only needed where the square would overflow or underflow.
+#[inline]
+pub(crate) fn mag(z: Complex64) -> f64 {
+    let q = z.norm_sqr();
+    if q.is_normal() {
+        q.sqrt()
+    } else {
+        z.norm()
+    }
+}
+
 /// Scans `lp` (see the module documentation). `progress(done, total)` is called every few
 /// thousand samples; `on_crossing` sees every refined crossing (in walk order, which is
 /// increasing frequency except that the two crossings around a refined notch come together).
@@ -325,6 +232,44 @@ pub fn scan_with(
     s: &ScanSettings,
     progress: &dyn Fn(u64, u64),
     on_crossing: &mut dyn FnMut(&ScanCrossing),
+) -> Result<ScanReport> {
+    walk(lp, s, progress, on_crossing, true)
+}
+
+/// The Nyquist verdict of [`scan`] alone (what a pre-run stability warning needs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ScanVerdict {
+    /// Clockwise encirclements of -1.
+    pub encirclements: i64,
+    /// `encirclements == 0`.
+    pub stable: bool,
+    /// Negative-real-axis crossings left of -1: clockwise, counter-clockwise.
+    pub axis_crossings: (u64, u64),
+    /// Evaluations of `L`.
+    pub evaluations: u64,
+}
+
+/// The encirclement count of [`scan`] without refining crossings, notches or the
+/// amplification: the same walk (the same samples and angle bisections, so the same count
+/// and verdict) in about half the evaluations. Errors as [`scan`].
+pub fn verdict(lp: &impl OpenLoop, s: &ScanSettings) -> Result<ScanVerdict> {
+    let r = walk(lp, s, &|_, _| {}, &mut |_| {}, false)?;
+    Ok(ScanVerdict {
+        encirclements: r.encirclements,
+        stable: r.stable,
+        axis_crossings: r.axis_crossings,
+        evaluations: r.evaluations,
+    })
+}
+
+/// The walk of [`scan_with`]; with `refine == false` only the samples and the angle are
+/// computed (no crossings, notches, amplification: those fields stay empty).
+fn walk(
+    lp: &impl OpenLoop,
+    s: &ScanSettings,
+    progress: &dyn Fn(u64, u64),
+    on_crossing: &mut dyn FnMut(&ScanCrossing),
+    refine_all: bool,
 ) -> Result<ScanReport> {
     if lp.open_loop_poles().iter().any(|p| p.re >= 0.0) {
         return Err(Error::input(
@@ -355,16 +300,15 @@ pub fn scan_with(
     };
 
     let evals = std::cell::Cell::new(0u64);
+    // The last evaluation: a refined crossing's `L` is usually the root finder's last point.
+    let last = std::cell::Cell::new((f64::NAN, Complex64::new(0.0, 0.0)));
     let ev = |f: f64| {
         evals.set(evals.get() + 1);
-        lp.eval_env(f)
+        let r = lp.eval_env(f);
+        last.set((f, r.0));
+        r
     };
-    let ln_abs = |f: f64| ev(f).0.norm().ln();
-    let mk = |f: f64| {
-        let l = ev(f).0;
-        let a = l.arg().to_degrees();
-        (l, a)
-    };
+    let ln_abs = |f: f64| mag(ev(f).0).ln();
     let mut acc = Acc {
         s,
         count: 0,
@@ -375,7 +319,9 @@ pub fn scan_with(
         on_crossing,
     };
     let crossing_at = |f: f64, rising: bool| {
-        let (_, a) = mk(f);
+        let (fl, l) = last.get();
+        let l = if fl == f { l } else { ev(f).0 };
+        let a = l.arg().to_degrees();
         ScanCrossing {
             f,
             arg_l_deg: a,
@@ -383,7 +329,8 @@ pub fn scan_with(
             rising,
         }
     };
-    let refine = |a: f64, b: f64| brent_root(ln_abs, a, b, 1e-12 * b);
+    // Between two points whose `ln |L|` is known (the walk's samples, a refined extremum).
+    let refine = |a: (f64, f64), b: (f64, f64)| brent_root_from(ln_abs, a, b, 1e-12 * b.0);
 
     let r_log = 10f64.powf(1.0 / s.points_per_decade.max(1.0));
     let delay = lp.max_delay();
@@ -394,12 +341,12 @@ pub fn scan_with(
     };
 
     let (mut f0, (mut l0, mut b0)) = (s.f_min, ev(s.f_min));
-    if l0.norm() >= 0.5 {
+    let mut m0 = mag(l0);
+    if m0 >= 0.5 {
         return Err(Error::input(
             "scan.f_min",
             format!(
-                "|L| = {:.3e} at f_min = {} Hz; the scan needs |L| < 1/2 there (lower f_min)",
-                l0.norm(),
+                "|L| = {m0:.3e} at f_min = {} Hz; the scan needs |L| < 1/2 there (lower f_min)",
                 s.f_min
             ),
         ));
@@ -412,50 +359,63 @@ pub fn scan_with(
     const AMP_CANDIDATES: usize = 16;
     let mut amp_cands: Vec<(f64, f64, f64)> = Vec::with_capacity(AMP_CANDIDATES + 1);
     let mut amp_prev = (s.f_min, 0.0f64);
-    let mut amp0 = 1.0 / (1.0 + l0).norm();
+    let mut amp0 = 1.0 / mag(1.0 + l0);
     let mut best_sample = (amp0, s.f_min);
     let mut last_report = 0u64;
     let total = 1_000_000u64;
 
     while f0 < f_end {
-        // Next sample: a log step where the envelope is small, else the fine step.
+        // Next sample: a log step where the envelope is small, else the fine step. Where
+        // the envelope at f0 already asks for the fine step the log step is not evaluated
+        // (it would be retaken whatever its envelope).
         let mut f1 = (f0 * r_log).min(f_end);
-        let mut e1 = ev(f1);
-        if (b0 >= ENVELOPE_SKIP || e1.1 >= ENVELOPE_SKIP) && f1 - f0 > df_fine {
+        let fine = f1 - f0 > df_fine;
+        let e1 = if fine && b0 >= ENVELOPE_SKIP {
             f1 = f0 + df_fine;
-            e1 = ev(f1);
-        }
+            ev(f1)
+        } else {
+            let e = ev(f1);
+            if fine && e.1 >= ENVELOPE_SKIP {
+                f1 = f0 + df_fine;
+                ev(f1)
+            } else {
+                e
+            }
+        };
         let (l1, b1) = e1;
-        let (m0, m1) = (l0.norm(), l1.norm());
+        let m1 = mag(l1);
 
-        // Unity crossings between samples.
-        if (m0 < 1.0) != (m1 < 1.0) {
-            let f = refine(f0, f1);
-            acc.push(crossing_at(f, m1 > m0));
-        }
-        // A hidden notch (or bump) at the previous sample f0.
-        if let Some((fp, mp)) = prev {
-            let same_side = (mp < 1.0) == (m0 < 1.0) && (m0 < 1.0) == (m1 < 1.0);
-            if same_side {
-                let above = m0 >= 1.0;
-                let is_ext = if above {
-                    m0 < mp && m0 <= m1
-                } else {
-                    m0 > mp && m0 >= m1
-                };
-                let depth = if above {
-                    mp.max(m1) - m0
-                } else {
-                    m0 - mp.min(m1)
-                };
-                if is_ext && depth >= (m0 - 1.0).abs() {
-                    let sign = if above { 1.0 } else { -1.0 };
-                    let (fx, vx) = brent_min(|f| sign * ln_abs(f), fp, f1, 1e-12 * f1);
-                    if (sign * vx < 0.0) == above {
-                        let fa = refine(fp, fx);
-                        let fb = refine(fx, f1);
-                        acc.push(crossing_at(fa, !above));
-                        acc.push(crossing_at(fb, above));
+        if refine_all {
+            // Unity crossings between samples.
+            if (m0 < 1.0) != (m1 < 1.0) {
+                let f = refine((f0, m0.ln()), (f1, m1.ln()));
+                acc.push(crossing_at(f, m1 > m0));
+            }
+            // A hidden notch (or bump) at the previous sample f0.
+            if let Some((fp, mp)) = prev {
+                let same_side = (mp < 1.0) == (m0 < 1.0) && (m0 < 1.0) == (m1 < 1.0);
+                if same_side {
+                    let above = m0 >= 1.0;
+                    let is_ext = if above {
+                        m0 < mp && m0 <= m1
+                    } else {
+                        m0 > mp && m0 >= m1
+                    };
+                    let depth = if above {
+                        mp.max(m1) - m0
+                    } else {
+                        m0 - mp.min(m1)
+                    };
+                    if is_ext && depth >= (m0 - 1.0).abs() {
+                        let sign = if above { 1.0 } else { -1.0 };
+                        let (fx, vx) = brent_min(|f| sign * ln_abs(f), fp, f1, 1e-12 * f1);
+                        if (sign * vx < 0.0) == above {
+                            // sign * vx is ln |L(fx)| exactly (sign is +-1).
+                            let fa = refine((fp, mp.ln()), (fx, sign * vx));
+                            let fb = refine((fx, sign * vx), (f1, m1.ln()));
+                            acc.push(crossing_at(fa, !above));
+                            acc.push(crossing_at(fb, above));
+                        }
                     }
                 }
             }
@@ -474,28 +434,30 @@ pub fn scan_with(
             &mut wind,
         );
 
-        let amp = 1.0 / (1.0 + l1).norm();
-        if amp > best_sample.0 {
-            best_sample = (amp, f1);
+        if refine_all {
+            let amp = 1.0 / mag(1.0 + l1);
+            if amp > best_sample.0 {
+                best_sample = (amp, f1);
+            }
+            let band = acc.band(f1);
+            if amp > band.max_amplification {
+                band.max_amplification = amp;
+                band.max_amplification_f = f1;
+            }
+            if amp0 > amp_prev.1
+                && amp0 >= amp
+                && (amp_cands.len() < AMP_CANDIDATES || amp0 > amp_cands[AMP_CANDIDATES - 1].0)
+            {
+                let at = amp_cands.partition_point(|c| c.0 >= amp0);
+                amp_cands.insert(at, (amp0, amp_prev.0, f1));
+                amp_cands.truncate(AMP_CANDIDATES);
+            }
+            amp_prev = (f0, amp0);
+            amp0 = amp;
         }
-        let band = acc.band(f1);
-        if amp > band.max_amplification {
-            band.max_amplification = amp;
-            band.max_amplification_f = f1;
-        }
-        if amp0 > amp_prev.1
-            && amp0 >= amp
-            && (amp_cands.len() < AMP_CANDIDATES || amp0 > amp_cands[AMP_CANDIDATES - 1].0)
-        {
-            let at = amp_cands.partition_point(|c| c.0 >= amp0);
-            amp_cands.insert(at, (amp0, amp_prev.0, f1));
-            amp_cands.truncate(AMP_CANDIDATES);
-        }
-        amp_prev = (f0, amp0);
-        amp0 = amp;
 
         prev = Some((f0, m0));
-        (f0, l0, b0) = (f1, l1, b1);
+        (f0, l0, b0, m0) = (f1, l1, b1, m1);
         let done = ((f0 / f_end) * total as f64) as u64;
         if evals.get() - last_report >= 1 << 16 {
             last_report = evals.get();
@@ -507,13 +469,13 @@ pub fn scan_with(
     // Refine the largest sampled maxima of the amplification over their two intervals.
     let (mut amp, mut amp_f) = best_sample;
     for &(_, a, b) in &amp_cands {
-        let (fx, v) = brent_min(|f| (1.0 + ev(f).0).norm(), a, b, 1e-13 * b);
+        let (fx, v) = brent_min(|f| mag(1.0 + ev(f).0), a, b, 1e-13 * b);
         if 1.0 / v > amp {
             (amp, amp_f) = (1.0 / v, fx);
         }
     }
-    let named = s
-        .named_hz
+    let named = if refine_all { &s.named_hz[..] } else { &[] };
+    let named = named
         .iter()
         .map(|&f| {
             let l = ev(f).0;
@@ -570,7 +532,8 @@ fn walk_angle(
     wind: &mut f64,
 ) {
     let (w0, w1) = (1.0 + l0, 1.0 + l1);
-    let d = (w1 / w0).arg();
+    // arg(w1 / w0) without the division.
+    let d = (w1 * w0.conj()).arg();
     if d.abs() > max_step && depth > 0 {
         let fm = 0.5 * (f0 + f1);
         let lm = ev(fm).0;
