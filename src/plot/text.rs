@@ -53,7 +53,32 @@ pub(crate) fn clean(s: &str) -> std::borrow::Cow<'_, str> {
 }
 
 /// Width and height of `text` in px at `size` (a rough estimate if the font fails).
+///
+/// Memoised: the layout measures the same tick labels many times while it chooses ticks,
+/// and each plotters measurement makes its font anew (font setup and glyph layout were most
+/// of a figure's layout time). Entries are bounded; the value is a pure function of the key.
 pub(crate) fn text_size(text: &str, size: f64, bold: bool) -> (i32, i32) {
+    use std::collections::HashMap;
+    use std::sync::Mutex;
+    type Key = (String, u64, bool);
+    static CACHE: OnceLock<Mutex<HashMap<Key, (i32, i32)>>> = OnceLock::new();
+    const MAX_ENTRIES: usize = 1 << 14;
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    let key = (text.to_string(), size.to_bits(), bold);
+    if let Some(v) = cache.lock().ok().and_then(|c| c.get(&key).copied()) {
+        return v;
+    }
+    let v = measure(text, size, bold);
+    if let Ok(mut c) = cache.lock() {
+        if c.len() >= MAX_ENTRIES {
+            c.clear();
+        }
+        c.insert(key, v);
+    }
+    v
+}
+
+fn measure(text: &str, size: f64, bold: bool) -> (i32, i32) {
     let text = &*clean(text);
     let style = if bold {
         FontStyle::Bold

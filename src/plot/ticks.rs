@@ -114,6 +114,9 @@ fn superscript(e: i32) -> String {
     s
 }
 
+/// The most ticks a fixed step may make (an explicit step or the degree axis's 45 deg).
+const MAX_STEP_TICKS: f64 = 200.0;
+
 /// Every axis gets at least this many labelled ticks: two intervals to read the scale from.
 pub(crate) const MIN_LABELS: usize = 3;
 
@@ -223,6 +226,11 @@ pub(crate) fn degree_ticks(r: (f64, f64), len: f64, min_px: f64) -> Vec<Tick> {
         step *= 2.0;
     }
     for s in [step, 45.0] {
+        // 45 deg on a range of thousands of turns made millions of ticks (each formatted
+        // and measured: seconds per figure); beyond 200 they cannot be read anyway.
+        if span / s > MAX_STEP_TICKS {
+            continue;
+        }
         let t = linear_ticks_step(r, s);
         if labelled(&t) >= MIN_LABELS {
             return t;
@@ -318,7 +326,9 @@ pub(crate) fn log_ticks(r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
 /// The ticks of axis `ax` over `r`, `len` px long, about `spacing` px per label.
 pub(crate) fn ticks_for(ax: &Axis, r: (f64, f64), len: f64, spacing: f64) -> Vec<Tick> {
     match (ax.scale, ax.step) {
-        (Scale::Linear, Some(s)) if s > 0.0 && s.is_finite() && (r.1 - r.0) / s <= 200.0 => {
+        (Scale::Linear, Some(s))
+            if s > 0.0 && s.is_finite() && (r.1 - r.0) / s <= MAX_STEP_TICKS =>
+        {
             let t = linear_ticks_step(r, s);
             if labelled(&t) >= MIN_LABELS {
                 t

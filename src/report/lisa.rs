@@ -82,11 +82,15 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     let small = System::from_design(&Design::load("lisa-mdal-2.5gm")?)?;
     let sys_e = System::from_design(&Design::load("lisa-mdal-e")?)?;
     let small_e = System::from_design(&Design::load("lisa-mdal-e-2.5gm")?)?;
-    let mut analyses = Vec::new();
-    for s in [&sys, &small, &sys_e, &small_e] {
-        progress(&format!("scanning {}", s.name()));
-        analyses.push(analyze_two_arm(s, &ScanSettings::default(), &|_, _| {})?);
-    }
+    // The four scans are independent and most of the study's time: in parallel.
+    progress("scanning lisa-mdal, lisa-mdal-2.5gm, lisa-mdal-e, lisa-mdal-e-2.5gm");
+    let analyses = {
+        use rayon::prelude::*;
+        [&sys, &small, &sys_e, &small_e]
+            .par_iter()
+            .map(|s| analyze_two_arm(s, &ScanSettings::default(), &|_, _| {}))
+            .collect::<Result<Vec<_>>>()?
+    };
     let lp = sys.two_arm_loop()?;
     let arms = sys.sensor_arms;
 

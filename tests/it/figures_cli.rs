@@ -131,9 +131,7 @@ fn reproduce_figures_pass_the_check_and_econ_runs_hold_only_their_channels() {
 
 #[test]
 fn lisa_study_figures_pass_the_check() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("lisa");
-    strict(&["reproduce", "--study", "lisa-mdal", "--quick"], &out);
-    let s = svgs(&out);
+    // Run once with the figure check strict, shared with lisa::the_lisa_study_report_...
+    let s = svgs(&crate::common::shared::lisa_study().dir);
     assert!(s.len() >= 4, "{s:?}");
 }

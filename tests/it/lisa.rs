@@ -3,8 +3,7 @@
 //! one built by hand from the sensor API, the GRACE-FO presets unchanged, and bad input.
 
 use armlock::design::Design;
-use armlock::response::lisa::{analyze_two_arm, tdi_margin, MdalNoise};
-use armlock::response::scan::ScanSettings;
+use armlock::response::lisa::{tdi_margin, MdalNoise};
 use armlock::sensor::{crossover_fc, crossover_fd, AnySensor, Arms, Mdal, Sensor, TwoArmLoop};
 use armlock::system::System;
 use num_complex::Complex64;
@@ -249,9 +248,9 @@ fn two_arm_designs_are_refused_by_the_single_arm_models() {
 
 #[test]
 fn lisa_mdal_analysis_judges_its_requirements() {
-    let s = sys("lisa-mdal");
-    let a = analyze_two_arm(&s, &ScanSettings::default(), &|_, _| {}).unwrap();
-    let lp = s.two_arm_loop().unwrap();
+    // Shared with lisa_core::lisa_mdal_scan (one scan per test binary).
+    let a = &crate::common::shared::analysis("lisa-mdal").analysis;
+    let lp = sys("lisa-mdal").two_arm_loop().unwrap();
     // The white paper's open-loop gain at 3 mHz is about 87,000 (LISA.md section 3).
     let g3 = a.scan.named.iter().find(|g| g.f == 3e-3).unwrap();
     assert!((g3.open_loop / 87e3 - 1.0).abs() < 0.05, "{}", g3.open_loop);
@@ -291,20 +290,37 @@ fn lisa_mdal_analysis_judges_its_requirements() {
 
 #[test]
 fn the_lisa_study_report_writes_its_figures_and_claims() {
-    let dir = tempfile::tempdir().unwrap();
-    let files = armlock::report::lisa::reproduce(dir.path(), &|_| {}).unwrap();
+    // The CLI's run, shared with figures_cli::lisa_study_figures_pass_the_check (its
+    // figures also pass the figure check: the run is strict).
+    let study = crate::common::shared::lisa_study();
+    let dir = &study.dir;
     for stem in [
         "fig19_sensors",
         "fig22_acquisition",
         "fig23_budget",
         "fig26_27_loop",
     ] {
-        assert!(dir.path().join(format!("{stem}.svg")).exists(), "{stem}");
+        assert!(dir.join(format!("{stem}.svg")).exists(), "{stem}");
     }
-    assert!(files.iter().any(|p| p.ends_with("report.md")));
+    // The files it says it wrote are the directory's, report.md among them.
+    let n: usize = study
+        .stdout
+        .split(" (")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no file count in {:?}", study.stdout));
+    assert_eq!(
+        n,
+        std::fs::read_dir(dir).unwrap().count(),
+        "{}",
+        study.stdout
+    );
+    assert!(study
+        .stdout
+        .starts_with(&format!("wrote {}", dir.join("report.md").display())));
     let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let claims = v["claims"].as_array().unwrap();
     // Every claim carries the paper's value, ours and an agreement; a difference has a reason.
     for c in claims {
@@ -319,7 +335,7 @@ fn the_lisa_study_report_writes_its_figures_and_claims() {
     let row = &claims[0];
     assert_eq!(row["agreement"] == "agrees", stab);
     assert!(v["time_domain"].as_str().unwrap().starts_with("GAP"));
-    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert_eq!(
         md.matches("\n| ").count(),
         claims.len() + 1,

@@ -9,7 +9,7 @@ use armlock::requirements::{judge, Curve, Measured, Requirements};
 use armlock::response::lisa::{
     mdal_budget, pulling_responses, tdi_margin, time_response, Input, MdalNoise,
 };
-use armlock::response::scan::{scan, scan_with, ScanSettings};
+use armlock::response::scan::{scan, scan_with, verdict, ScanSettings};
 use armlock::response::{nyquist, stability_margins, Loop, MarginSettings};
 use armlock::sensor::{
     crossover_fc, crossover_fd, AnySensor, Arms, Common, Difference, Dual, Mdal, Sensor, Single,
@@ -88,7 +88,11 @@ fn pm_hand(f: f64, tbar: f64, dtau: f64) -> Complex64 {
 }
 
 fn l_hand(f: f64, dtau: f64) -> Complex64 {
-    g_hand(jw(f)) * pm_hand(f, TBAR, dtau) * (-jw(f) * loop_delay()).exp()
+    l_hand_at(f, TBAR, dtau)
+}
+
+fn l_hand_at(f: f64, tbar: f64, dtau: f64) -> Complex64 {
+    g_hand(jw(f)) * pm_hand(f, tbar, dtau) * (-jw(f) * loop_delay()).exp()
 }
 
 // ---------------------------------------------------------------- sensors
@@ -277,18 +281,19 @@ fn scan_agrees_with_the_grid_margins_and_nyquist_on_grace_fo() {
 
 #[test]
 fn lisa_mdal_scan() {
-    let lp = mdal_loop(0.51);
-    let calls = std::cell::Cell::new((0u64, 0u64));
-    let t = std::time::Instant::now();
-    let r = scan(&lp, &ScanSettings::default(), &|d, n| {
-        assert!(d >= calls.get().0 && d <= n);
-        calls.set((d, calls.get().1 + 1));
-    })
-    .unwrap();
-    let el = t.elapsed().as_secs_f64();
-    assert_eq!(calls.get().0, 1_000_000);
+    // The design file's loop (its exact arms; lisa::lisa_mdal_preset_... checks it against
+    // one built by hand), scanned once per test binary and shared with
+    // lisa::lisa_mdal_analysis_judges_its_requirements.
+    let shared = crate::common::shared::analysis("lisa-mdal");
+    let (r, a) = (&shared.analysis.scan, &shared.analysis);
+    let lp = crate::common::shared::system("lisa-mdal")
+        .two_arm_loop()
+        .unwrap();
+    let (tbar, dtau) = (a.tbar_s, a.two_dtau_s / 2.0);
+    assert!(shared.progress_ordered && shared.progress_calls > 1);
+    assert_eq!(shared.progress_last, (1_000_000, 1_000_000));
     eprintln!(
-        "lisa-mdal: {el:.1} s, {} evaluations, {} crossings, lower {:?}, upper {:?}, \
+        "lisa-mdal: {} evaluations, {} crossings, lower {:?}, upper {:?}, \
          encirclements {} (axis cw/ccw {:?}), max amplification {:.2} at {:.1} Hz",
         r.evaluations,
         r.crossings,
@@ -314,11 +319,18 @@ fn lisa_mdal_scan() {
     // The raw unwrapped angle and the axis-crossing count are two counts of one winding (the
     // ends, where |L| < 1/2, can add at most 1/12 turn each).
     assert!((r.winding_raw + r.encirclements as f64 / 2.0).abs() < 1.0 / 6.0);
+    // The verdict alone (simulate's pre-run check) walks the same samples: the same count.
+    let v = verdict(&lp, &ScanSettings::default()).unwrap();
+    assert_eq!(
+        (v.encirclements, v.stable, v.axis_crossings),
+        (r.encirclements, r.stable, r.axis_crossings)
+    );
+    assert!(v.evaluations < r.evaluations);
     // The lower UGF against a bisection of the hand formula (|L| is monotone there).
     let (mut a, mut b) = (1e-6f64, 2e-5f64);
     for _ in 0..100 {
         let m = (a * b).sqrt();
-        if l_hand(m, 0.255).norm() < 1.0 {
+        if l_hand_at(m, tbar, dtau).norm() < 1.0 {
             a = m
         } else {
             b = m
@@ -328,7 +340,7 @@ fn lisa_mdal_scan() {
     assert!((lo.f - a).abs() < 1e-9 * a, "{} vs {a}", lo.f);
     // Above the upper UGF |L| stays below 1 (dense check, 64 points per 1/tbar).
     let up = r.upper_ugf.unwrap().f;
-    let n = (200.0 * TBAR * 64.0) as usize;
+    let n = (200.0 * tbar * 64.0) as usize;
     for i in 1..n {
         let f = up + 200.0 * i as f64 / n as f64;
         assert!(

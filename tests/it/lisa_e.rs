@@ -4,8 +4,6 @@
 //! and third dual-sensor nulls, where E = 1 has its growing pole).
 
 use armlock::design::Design;
-use armlock::response::lisa::analyze_two_arm;
-use armlock::response::scan::ScanSettings;
 use armlock::sensor::{AnySensor, TwoArmLoop};
 use armlock::system::System;
 use num_complex::Complex64;
@@ -68,7 +66,7 @@ fn our_e_preset_keeps_the_loop_and_adds_a_low_pass_e() {
 #[test]
 fn our_e_makes_the_mdal_loop_stable_by_two_counts() {
     let s = sys("lisa-mdal-e");
-    let a = analyze_two_arm(&s, &ScanSettings::default(), &|_, _| {}).unwrap();
+    let a = &crate::common::shared::analysis("lisa-mdal-e").analysis;
     eprint!("{}", a.text());
     assert!(a.scan.stable && a.scan.encirclements == 0, "{}", a.text());
     let worst = a.scan.worst[0];

@@ -4,5 +4,6 @@
 pub mod cli;
 pub mod plot;
 pub mod response;
+pub mod shared;
 pub mod sim;
 pub mod spectral;
