@@ -65,12 +65,14 @@ pub struct Study {
 }
 
 /// The LISA study report (see [`Study`]); in `CARGO_TARGET_TMPDIR`, one directory per
-/// process (a static is never dropped, so a temporary directory would not be removed).
+/// process (a static is never dropped, so a temporary directory would not be removed); the
+/// directories of earlier runs are removed once their process has ended.
 pub fn lisa_study() -> &'static Study {
     static CELL: OnceLock<Study> = OnceLock::new();
     CELL.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("lisa-study-{}", std::process::id()));
+        let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+        remove_stale(&tmp, "lisa-study-");
+        let dir = tmp.join(format!("lisa-study-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let args = ["reproduce", "--study", "lisa-mdal", "--quick"];
         let o = super::cli::succeed(
@@ -86,4 +88,25 @@ pub fn lisa_study() -> &'static Study {
             stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
         }
     })
+}
+
+/// Removes `tmp/{prefix}{pid}` for every pid that is no longer running (where `/proc` tells;
+/// elsewhere nothing is removed).
+fn remove_stale(tmp: &std::path::Path, prefix: &str) {
+    let proc = std::path::Path::new("/proc");
+    if !proc.join("self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(prefix)) else {
+            continue;
+        };
+        if pid.parse::<u32>().is_ok() && !proc.join(pid).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
 }
