@@ -262,10 +262,10 @@ impl System {
             AnalysisLoop::Economized => false,
         };
         if scanned {
-            let r = crate::response::scan::scan(
+            // The verdict alone: the scan's walk without refining its crossings.
+            let r = crate::response::scan::verdict(
                 &self.two_arm_loop()?,
                 &crate::response::scan::ScanSettings::default(),
-                &|_, _| {},
             )?;
             return Ok((!r.stable).then(|| unstable(&self.design.name, model, r.encirclements)));
         }
