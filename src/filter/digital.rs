@@ -1,9 +1,7 @@
 //! Discrete systems built from [`Lti`] trees: series cascades of sections and parallel banks
-//! (the tree in `tree.rs`, its arithmetic in `kernels.rs`, flattened for stepping in
-//! `program.rs`).
+//! (the tree in `tree.rs`, its arithmetic in `kernels.rs`).
 
 use super::kernels::{cascade_step, dot};
-use super::program::Program;
 use super::tree::{build, rel_degree, Node};
 use super::Method;
 use crate::error::{Error, Result};
@@ -38,8 +36,6 @@ pub struct DigitalFilter {
     len: usize,
     /// The output is linear in the state: `free_output = sum c_i x_i` (no serial chain).
     c: Vec<f64>,
-    /// The tree flattened for stepping (the same arithmetic as the tree walk).
-    program: Option<Program>,
 }
 
 impl super::Process for DigitalFilter {
@@ -126,7 +122,6 @@ impl DigitalFilter {
             })
             .collect();
         Ok(DigitalFilter {
-            program: Program::of(&root),
             d: root.feedthrough(),
             len,
             root,
@@ -161,10 +156,7 @@ impl DigitalFilter {
             // The common cases (one chain, one cascade) without the recursion.
             Node::Chain(c) => c.step(&mut st.x, u),
             Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
-            n => match &self.program {
-                Some(p) => p.step(&mut st.x, u),
-                None => n.step(&mut st.x, u),
-            },
+            n => n.step(&mut st.x, u),
         }
     }
 

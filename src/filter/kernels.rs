@@ -141,8 +141,9 @@ pub(super) fn bank_step(d_sum: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64)
     d_sum * u + ((acc[0] + acc[2]) + (acc[1] + acc[3]) + tail)
 }
 
-/// Dot product with four independent accumulators (short latency chains, vectorises).
-#[inline]
+/// Dot product with four independent accumulators (short latency chains, vectorises),
+/// combined `(s0 + s2) + (s1 + s3)` so the pairs stay in vector registers without shuffles.
+#[inline(always)]
 pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);

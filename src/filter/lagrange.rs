@@ -24,6 +24,7 @@
 //! `L_j = prod_{k < j} (mu - k)`, `R_j = prod_{k > j} (mu - k)`. [`LagrangeDelay`] caches them
 //! while the delay does not change (constant arms cost one dot product per sample).
 
+use super::kernels::dot;
 use crate::{Error, Result};
 
 /// The largest supported order (stack arrays of `MAX_POINTS` weights, no allocation per sample).
@@ -264,28 +265,8 @@ impl LagrangeDelay {
             }
             return dot4(w32, x32);
         }
-        dot4_slices(&w[..n], x)
+        dot(&w[..n], x)
     }
-}
-
-/// `sum w_i x_i` with four partial sums (`i mod 4`), combined as `(s0 + s2) + (s1 + s3)`
-/// (so the pairs `(s0, s1)`, `(s2, s3)` stay in two vector registers without shuffles),
-/// then the remainder: short dependency chains that vectorise.
-#[inline(always)]
-fn dot4_slices(w: &[f64], x: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (wc, xc) = (w.chunks_exact(4), x.chunks_exact(4));
-    let (wr, xr) = (wc.remainder(), xc.remainder());
-    for (w4, x4) in wc.zip(xc) {
-        for k in 0..4 {
-            acc[k] += w4[k] * x4[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (w1, x1) in wr.iter().zip(xr) {
-        tail += w1 * x1;
-    }
-    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }
 
 /// [`dot4`] of 32 points with AVX: the four partial sums are the four lanes of one register,
@@ -309,14 +290,15 @@ unsafe fn dot4_avx(w: &[f64; 32], x: &[f64; 32]) -> f64 {
     let mut a = [0.0; 4];
     // SAFETY: `a` holds four f64.
     unsafe { _mm256_storeu_pd(a.as_mut_ptr(), acc) };
-    // (the remainder's sum of `dot4_slices` is 0.0 for 32 points)
+    // (the remainder's sum of `dot` is 0.0 for 32 points)
     (a[0] + a[2]) + (a[1] + a[3]) + 0.0
 }
 
-/// [`dot4_slices`] for a length known at compile time.
+/// [`dot`] (four partial sums `i mod 4`, combined `(s0 + s2) + (s1 + s3)`, then the
+/// remainder) for a length known at compile time.
 #[inline(always)]
 fn dot4<const N: usize>(w: &[f64; N], x: &[f64; N]) -> f64 {
-    dot4_slices(w, x)
+    dot(w, x)
 }
 
 impl LagrangeDelay {

@@ -43,7 +43,6 @@ mod digital;
 mod fir;
 mod kernels;
 pub mod lagrange;
-mod program;
 mod section;
 mod spline;
 mod tree;

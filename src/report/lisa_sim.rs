@@ -209,6 +209,24 @@ impl Startup {
         }
         total * (1.0 - (b13 + b12).norm_sqr()).abs()
     }
+
+    /// Over `lo..hi` Hz: the comb-averaged stationary prediction integrated
+    /// (`int comb_averaged_psd df`, Hz^2) and the start-up's expected estimate over it
+    /// (the PSD-weighted mean of [`Startup::factor`]), on a 0.1 Hz midpoint grid (the
+    /// loop's structure is 2 Hz wide, 1/(2 dtau); the comb itself is averaged in closed
+    /// form).
+    pub fn band_prediction(&self, t: &TwoArm, lo: f64, hi: f64) -> (f64, f64) {
+        let n = (((hi - lo) / 0.1).round() as usize).max(1);
+        let h = (hi - lo) / n as f64;
+        let (mut pred, mut expect) = (0.0, 0.0);
+        for j in 0..n {
+            let f = lo + (j as f64 + 0.5) * h;
+            let p = comb_averaged_psd(t, f) * h;
+            pred += p;
+            expect += p * self.factor(t, f);
+        }
+        (pred, expect / pred)
+    }
 }
 
 /// Keeps the laser after `skip` samples and its peak.
@@ -296,20 +314,9 @@ pub fn time_domain(
         };
         let df = s.resolution_hz[first];
         let est: f64 = idx.iter().map(|&i| s.psd[i]).sum::<f64>() * df;
-        // The prediction and the start-up factor on a 0.1 Hz grid (the loop's structure
-        // is 2 Hz wide: 1/(2 dtau); the comb itself is averaged in closed form).
-        let (a, b) = (s.f[first] - df / 2.0, s.f[last] + df / 2.0);
-        let n = ((b - a) / 0.1).round() as usize;
-        let h = (b - a) / n as f64;
-        let (mut pred, mut expect) = (0.0, 0.0);
-        for j in 0..n {
-            let f = a + (j as f64 + 0.5) * h;
-            let p = comb_averaged_psd(t, f) * h;
-            pred += p;
-            expect += p * startup.factor(t, f);
-        }
+        let (pred, expected) =
+            startup.band_prediction(t, s.f[first] - df / 2.0, s.f[last] + df / 2.0);
         let ratio = est / pred;
-        let expected = expect / pred;
         let rel_sigma = band_rel_sigma(&idx.iter().map(|&i| s.psd[i]).collect::<Vec<_>>(), k);
         bands.push(BandRatio {
             band_hz: [lo, hi],

@@ -128,7 +128,7 @@ fn long_arm_delay_line_is_allocated_once_and_delays_a_tone() {
 
 mod two_arm {
     use armlock::design::Design;
-    use armlock::report::lisa_sim::{band_rel_sigma, comb_averaged_psd, Startup};
+    use armlock::report::lisa_sim::{band_rel_sigma, Startup};
     use armlock::sim::sink::{Control, Frame, FrameSink, Outcome, VecSink};
     use armlock::sim::two_arm::{ch2, read_csv, ArmDopplerInput, TwoArm};
     use armlock::sim::{Model, SimConfig, Simulation, Sources};
@@ -326,16 +326,8 @@ mod two_arm {
         let r = est / pred;
         let (mut expected, mut comb) = (1.0, f64::NAN);
         if let Some(su) = startup {
-            let n = ((hi - lo) / 0.1).round() as usize;
-            let h = (hi - lo) / n as f64;
-            let (mut c, mut e) = (0.0, 0.0);
-            for k in 0..n {
-                let f = lo + (k as f64 + 0.5) * h;
-                let p = comb_averaged_psd(t, f) * h;
-                c += p;
-                e += p * su.factor(t, f);
-            }
-            expected = e / c;
+            let (c, e) = su.band_prediction(t, lo, hi);
+            expected = e;
             comb = c / pred;
             // The reference is the comb average in closed form: the 1.5 mHz grid does not
             // resolve the teeth where the gain is high (0.1 mHz wide at 150 Hz), and samples
