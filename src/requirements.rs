@@ -341,8 +341,8 @@ pub struct Measured<'a> {
     pub suppression: Option<&'a dyn Fn(f64) -> f64>,
 }
 
-/// One requirement's verdict.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One requirement's verdict (it reads back from a `summary.json`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 pub struct Verdict {
     /// Which requirement.
     pub name: String,

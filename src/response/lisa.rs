@@ -15,7 +15,7 @@ use crate::requirements::Curve;
 use crate::sensor::{AnySensor, TwoArmLoop};
 use num_complex::Complex64;
 use realfft::RealFftPlanner;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// The noise sources of eq. 34 (LISA.md section 4, white paper Table 6).
@@ -198,8 +198,9 @@ pub fn time_response(
 }
 
 /// The analysis of a two-arm (or long single-arm) loop by the null-aware scan: what
-/// `armlock analyze` writes as `summary.json` for such designs.
-#[derive(Debug, Clone, Serialize)]
+/// `armlock analyze` writes as `summary.json` for such designs (and reads back from it, bit
+/// for bit: serde_json's `float_roundtrip`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
 pub struct TwoArmAnalysis {
     /// The design's name.
     pub design: String,

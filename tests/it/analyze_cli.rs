@@ -6,34 +6,11 @@ fn armlock() -> Command {
     Command::new(env!("CARGO_BIN_EXE_armlock"))
 }
 
-/// `armlock analyze ARGS --out TMP`, which must succeed: the directory and stdout.
-fn analyze(args: &[&str]) -> (tempfile::TempDir, Vec<u8>) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = armlock()
-        .arg("analyze")
-        .args(args)
-        .arg("--out")
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (dir, out.stdout)
-}
-
-/// [`analyze`] with `--json`: the directory and the summary printed on stdout.
-fn analyze_json(args: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
-    let (dir, stdout) = analyze(&[args, &["--json"]].concat());
-    (dir, serde_json::from_slice(&stdout).unwrap())
-}
-
 #[test]
 fn grace_fo_writes_outputs_and_says_stable() {
-    let (dir, stdout) = analyze(&[]);
-    let text = String::from_utf8(stdout).unwrap();
+    // `armlock analyze` (the default design), shared with other tests (common/shared.rs).
+    let run = crate::common::shared::analyzed("grace-fo");
+    let (dir, text) = (&run.dir, &run.stdout);
     assert!(text.contains("STABLE (Nyquist: 0 encirclements"), "{text}");
     for f in [
         "response.csv",
@@ -47,13 +24,12 @@ fn grace_fo_writes_outputs_and_says_stable() {
         "budget.svg",
         "budget.png",
     ] {
-        assert!(dir.path().join(f).exists(), "{f}");
+        assert!(dir.join(f).exists(), "{f}");
     }
-    let csv = std::fs::read_to_string(dir.path().join("response.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("response.csv")).unwrap();
     assert!(csv.starts_with("f_Hz,G_dB,G_deg,L_dB,L_deg,CL_dB,CL_deg"));
     let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(json["design"], "grace-fo");
     assert_eq!(json["delayed"]["nyquist"]["stable"], true);
     assert!(json["econ"]["margins"]["lower_ugf"]["f"].as_f64().unwrap() > 0.0);
@@ -62,7 +38,7 @@ fn grace_fo_writes_outputs_and_says_stable() {
 
 #[test]
 fn table2_json_says_unstable_with_a_growing_pair() {
-    let (_dir, json) = analyze_json(&["--design", "table2"]);
+    let json = crate::common::shared::summary(crate::common::shared::analyzed("table2"));
     assert_eq!(json["delayed"]["nyquist"]["stable"], false);
     assert_eq!(json["delayed"]["nyquist"]["encirclements"], 2);
     assert_eq!(
@@ -120,7 +96,9 @@ fn bad_input_exits_2_with_a_message() {
 
 #[test]
 fn pulling_from_the_shipped_day() {
-    let (dir, json) = analyze_json(&[]);
+    // The shared run's summary.json (what --json prints: cli::json_on_stdout_...).
+    let run = crate::common::shared::analyzed("grace-fo");
+    let (dir, json) = (&run.dir, crate::common::shared::summary(run));
     let p = &json["doppler_pulling"];
     let d = p["delayed_hz"].as_f64().unwrap();
     // docs/model.md: the locked laser follows the orbital Doppler with an RMS of about 29 MHz
@@ -137,7 +115,7 @@ fn pulling_from_the_shipped_day() {
         assert!(v > 20e6 && v < 50e6, "{q}");
     }
     // The budget now carries the Doppler term.
-    let csv = std::fs::read_to_string(dir.path().join("budget.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("budget.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = header
         .iter()
@@ -155,7 +133,7 @@ fn pulling_from_the_shipped_day() {
 fn table2_pulls_by_gigahertz() {
     // Issue 4: with the literal Table II (70 mHz pole, lower UGF ~1.5 mHz) the gain at the
     // orbital frequency is about a hundred times higher, so the same Doppler pulls by GHz.
-    let (_dir, json) = analyze_json(&["--design", "table2"]);
+    let json = crate::common::shared::summary(crate::common::shared::analyzed("table2"));
     let d = json["doppler_pulling"]["delayed_hz"].as_f64().unwrap();
     assert!(d > 1e9, "{d}");
 }

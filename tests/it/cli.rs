@@ -302,8 +302,9 @@ fn analyze_brief_summary() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     for (design, stable) in [("grace-fo", true), ("table2", false)] {
-        let text = ok_in(d, &["analyze", "--design", design, "--out", design]);
-        let json = json_file(&d.join(design).join("summary.json"));
+        // The shared run (common/shared.rs): `analyze` for grace-fo, `--design table2`.
+        let run = crate::common::shared::analyzed(design);
+        let (text, json) = (&run.stdout, crate::common::shared::summary(run));
         let lines: Vec<&str> = text.lines().collect();
         assert!(
             lines.len() <= 25,
@@ -345,7 +346,7 @@ fn analyze_brief_summary() {
             ("lower unity-gain frequency", "lower_ugf"),
             ("upper unity-gain frequency", "upper_ugf"),
         ] {
-            let got = printed_hz(&text, key);
+            let got = printed_hz(text, key);
             let want = m[field]["f"].as_f64().unwrap();
             assert!((got / want - 1.0).abs() < 1e-3, "{key}: {got} vs {want}");
         }

@@ -55,9 +55,8 @@ fn doppler_and_analyze_figures_pass_the_check() {
     let d = tmp.path().join("doppler");
     strict(&["doppler"], &d);
     assert_eq!(svgs(&d), ["doppler_asd", "doppler_series"]);
-    let a = tmp.path().join("analyze");
-    strict(&["analyze", "--design", "grace-fo"], &a);
-    let s = svgs(&a);
+    // `armlock analyze` of grace-fo, strict, shared with other tests (common/shared.rs).
+    let s = svgs(&crate::common::shared::analyzed("grace-fo").dir);
     assert!(s.len() >= 3, "analyze wrote {s:?}");
 }
 

@@ -248,8 +248,8 @@ fn two_arm_designs_are_refused_by_the_single_arm_models() {
 
 #[test]
 fn lisa_mdal_analysis_judges_its_requirements() {
-    // Shared with lisa_core::lisa_mdal_scan (one scan per test binary).
-    let a = &crate::common::shared::analysis("lisa-mdal").analysis;
+    // The LISA study's scan (tests/it/common/shared.rs), shared with lisa_core::lisa_mdal_scan.
+    let a = crate::common::shared::analysis("lisa-mdal");
     let lp = sys("lisa-mdal").two_arm_loop().unwrap();
     // The white paper's open-loop gain at 3 mHz is about 87,000 (LISA.md section 3).
     let g3 = a.scan.named.iter().find(|g| g.f == 3e-3).unwrap();

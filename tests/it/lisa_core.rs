@@ -277,21 +277,45 @@ fn scan_agrees_with_the_grid_margins_and_nyquist_on_grace_fo() {
             r.max_amplification
         );
     }
+    // Progress (what `armlock analyze`'s bar shows): ordered, within its total, ending at
+    // (total, total) and reported during the walk, every 2^16 evaluations (a call lags by at
+    // most one step's refinements, far fewer). The default walk of grace-fo takes ~3000
+    // evaluations; 128 times the points per decade and 32 times per null take several times 2^16 (a
+    // LISA scan checked this before, 6-8 s of CPU; this is well under one).
+    let d = Design::preset("grace-fo").unwrap();
+    let lp = Loop::arm_locking(d.controller_lti(), d.link.tau_s);
+    let seen = std::cell::Cell::new((true, (0u64, 0u64), 0u64));
+    let progress = |done: u64, n: u64| {
+        let (ok, (last, _), calls) = seen.get();
+        seen.set((ok && done >= last && done <= n, (done, n), calls + 1));
+    };
+    let fine = ScanSettings {
+        points_per_decade: 200.0 * 128.0,
+        points_per_null: 16.0 * 32.0,
+        ..ScanSettings::default()
+    };
+    let r = scan(&lp, &fine, &progress).unwrap();
+    let (ordered, last, calls) = seen.get();
+    eprintln!(
+        "grace-fo, fine walk: {} evaluations, {calls} progress calls",
+        r.evaluations
+    );
+    assert!(r.evaluations >= 4 << 16, "{} evaluations", r.evaluations);
+    assert!(ordered && last == (1_000_000, 1_000_000), "{last:?}");
+    assert!(calls > r.evaluations / (1 << 17), "{calls} calls");
 }
 
 #[test]
 fn lisa_mdal_scan() {
     // The design file's loop (its exact arms; lisa::lisa_mdal_preset_... checks it against
-    // one built by hand), scanned once per test binary and shared with
-    // lisa::lisa_mdal_analysis_judges_its_requirements.
-    let shared = crate::common::shared::analysis("lisa-mdal");
-    let (r, a) = (&shared.analysis.scan, &shared.analysis);
+    // one built by hand), scanned once per test binary by the LISA study report and shared
+    // with lisa::lisa_mdal_analysis_judges_its_requirements (tests/it/common/shared.rs).
+    let a = crate::common::shared::analysis("lisa-mdal");
+    let r = &a.scan;
     let lp = crate::common::shared::system("lisa-mdal")
         .two_arm_loop()
         .unwrap();
     let (tbar, dtau) = (a.tbar_s, a.two_dtau_s / 2.0);
-    assert!(shared.progress_ordered && shared.progress_calls > 1);
-    assert_eq!(shared.progress_last, (1_000_000, 1_000_000));
     eprintln!(
         "lisa-mdal: {} evaluations, {} crossings, lower {:?}, upper {:?}, \
          encirclements {} (axis cw/ccw {:?}), max amplification {:.2} at {:.1} Hz",

@@ -66,7 +66,7 @@ fn our_e_preset_keeps_the_loop_and_adds_a_low_pass_e() {
 #[test]
 fn our_e_makes_the_mdal_loop_stable_by_two_counts() {
     let s = sys("lisa-mdal-e");
-    let a = &crate::common::shared::analysis("lisa-mdal-e").analysis;
+    let a = crate::common::shared::analysis("lisa-mdal-e");
     eprint!("{}", a.text());
     assert!(a.scan.stable && a.scan.encirclements == 0, "{}", a.text());
     let worst = a.scan.worst[0];

@@ -39,7 +39,7 @@ pub use open_loop::OpenLoop;
 use super::roots::{brent_min, brent_root_from};
 use crate::{Error, Result};
 use num_complex::Complex64;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
@@ -49,7 +49,7 @@ use std::f64::consts::PI;
 const ENVELOPE_SKIP: f64 = 0.8;
 
 /// Settings of [`scan`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 pub struct ScanSettings {
     /// Lowest frequency (Hz); `|L|` must be below 1/2 there.
     pub f_min: f64,
@@ -79,7 +79,7 @@ impl Default for ScanSettings {
 }
 
 /// One refined unity-gain crossing.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 pub struct ScanCrossing {
     /// Frequency (Hz).
     pub f: f64,
@@ -92,7 +92,7 @@ pub struct ScanCrossing {
 }
 
 /// One decade's summary.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 pub struct BandSummary {
     /// The decade's lower edge (Hz).
     pub f_lo: f64,
@@ -107,7 +107,7 @@ pub struct BandSummary {
 }
 
 /// The gains at a named frequency.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 pub struct NamedGain {
     /// Frequency (Hz).
     pub f: f64,
@@ -120,7 +120,7 @@ pub struct NamedGain {
 }
 
 /// What [`scan`] found.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 pub struct ScanReport {
     /// Number of unity-gain crossings.
     pub crossings: u64,
