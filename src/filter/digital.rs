@@ -36,6 +36,8 @@ pub struct DigitalFilter {
     len: usize,
     /// The output is linear in the state: `free_output = sum c_i x_i` (no serial chain).
     c: Vec<f64>,
+    /// The CPU has AVX2: nested trees step in their AVX2 build (same bits, fewer instructions).
+    avx2: bool,
 }
 
 impl super::Process for DigitalFilter {
@@ -127,6 +129,10 @@ impl DigitalFilter {
             root,
             fs,
             c,
+            #[cfg(target_arch = "x86_64")]
+            avx2: std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            avx2: false,
         })
     }
 
@@ -156,6 +162,9 @@ impl DigitalFilter {
             // The common cases (one chain, one cascade) without the recursion.
             Node::Chain(c) => c.step(&mut st.x, u),
             Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `avx2` is set only on a CPU that has it.
+            n if self.avx2 => unsafe { n.step_avx2(&mut st.x, u) },
             n => n.step(&mut st.x, u),
         }
     }

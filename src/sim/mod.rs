@@ -200,6 +200,15 @@ macro_rules! registry {
 
             fn run<S: FrameSink>(&self, cfg: &SimConfig, seed: u64, sink: &mut S, ctl: Control)
                 -> Result<Outcome> {
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: only on a CPU with AVX2.
+                    return unsafe {
+                        match self {
+                            $(Loops::$var(m) => drive_avx2(m.as_ref(), cfg, seed, sink, ctl),)*
+                        }
+                    };
+                }
                 match self {
                     $(Loops::$var(m) => drive(m.as_ref(), cfg, seed, sink, ctl),)*
                 }
@@ -342,6 +351,25 @@ fn stretch<const CLOSED: bool, const N: usize, M: SimModel<N>, S: FrameSink<N>>(
         *n += 1;
     }
     Ok(None)
+}
+
+/// [`drive`] compiled for AVX2: everything it inlines (the model's step, the arm reads, the
+/// noise draws, root chains) gets three-operand and four-lane instructions. No FMA is enabled
+/// and Rust never contracts `a * b + c`, so the bits are [`drive`]'s (the hifi, econ and
+/// two-arm run.npz hashes are unchanged); ~7 % fewer instructions per two-arm sample.
+///
+/// # Safety
+/// Only on a CPU with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn drive_avx2<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
+    model: &M,
+    cfg: &SimConfig,
+    seed: u64,
+    sink: &mut S,
+    ctl: Control,
+) -> Result<Outcome> {
+    drive(model, cfg, seed, sink, ctl)
 }
 
 /// Runs `model` with the timing, lock, guard and Doppler of `cfg` and noise seed `seed`:

@@ -170,6 +170,8 @@ const OTHER_TOOLS: &[&str] = &[
     "--profile",
     "--ignored",
     "--nocapture",
+    "--exact",
+    "--test-threads",
 ];
 
 fn docs() -> Vec<(String, String)> {
