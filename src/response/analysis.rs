@@ -7,9 +7,7 @@ use super::grid::frequency_grid;
 use super::margins::{margins_on_grid, MarginSettings, Margins};
 use super::nyquist::{nyquist, NyquistVerdict};
 use super::poles::{growing_poles, PoleSearch};
-use super::pulling::{
-    pulling_from_psd, pulling_from_psd_bins, pulling_from_series, pulling_from_series_detrended,
-};
+use super::pulling::{detrended, pulling_from_psd, pulling_from_psd_bins, SeriesPower};
 use super::Loop;
 use crate::design::Design;
 use crate::link::DopplerSeries;
@@ -188,18 +186,27 @@ pub fn pulling_report_of(sys: &System, day: &DopplerSeries) -> crate::Result<Pul
             })
         })
         .collect::<crate::Result<Vec<_>>>()?;
-    let ((delayed_hz, delayed_with_wraparound_hz), econ_hz) = rayon::join(
-        || {
-            rayon::join(
-                || pulling_from_series_detrended(&lp, day.dt, &x),
-                || pulling_from_series(&lp, day.dt, &x),
-            )
-        },
-        || {
-            econ.as_ref()
-                .map(|le| pulling_from_series_detrended(le, day.dt, &x))
-        },
+    // Three estimates from two FFTs (the detrended series serves both loops) and two sets of
+    // bin gains (the delayed loop's serves both series): the values of
+    // `pulling_from_series(_detrended)`, bit for bit, for 3/5 of the work.
+    let (raw, flat) = rayon::join(
+        || SeriesPower::of(day.dt, &x),
+        || SeriesPower::of(day.dt, &detrended(&x)),
     );
+    let ((delayed_hz, delayed_with_wraparound_hz), econ_hz) = match (raw, flat) {
+        (Some(raw), Some(flat)) => {
+            let (h, he) = rayon::join(
+                || raw.closed_power(&lp),
+                || econ.as_ref().map(|le| raw.closed_power(le)),
+            );
+            (
+                (flat.pulling(&h), raw.pulling(&h)),
+                he.map(|he| flat.pulling(&he)),
+            )
+        }
+        // Fewer than two samples or no positive dt: no pulling.
+        _ => ((0.0, 0.0), econ.as_ref().map(|_| 0.0)),
+    };
     Ok(PullingReport {
         source: day.source.clone(),
         duration_s: day.duration(),

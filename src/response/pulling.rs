@@ -107,36 +107,94 @@ fn power_law_segment(f0: f64, f1: f64, g0: f64, g1: f64) -> f64 {
 /// whose ends differ much leaks a step into every bin, so detrend or window it beforehand if
 /// that matters.
 pub fn pulling_from_series(lp: &Loop, dt: f64, x: &[f64]) -> f64 {
+    match SeriesPower::of(dt, x) {
+        Some(p) => p.pulling(&p.closed_power(lp)),
+        None => 0.0,
+    }
+}
+
+/// The parts of [`pulling_from_series`] that do not depend on both the loop and the series,
+/// so that one FFT serves several loops and one set of `|G/(1+L)|^2` several series of the
+/// same length (`analyze` takes three estimates from two FFTs and two sets; same operations
+/// in the same order, so the same bits).
+pub(crate) struct SeriesPower {
+    /// `|Y_k|^2` of the de-meaned series, bins `0..=N/2`; `None` if the FFT failed.
+    power: Option<Vec<f64>>,
+    n: usize,
+    df: f64,
+}
+
+impl SeriesPower {
+    /// The series' bin powers, or `None` where [`pulling_from_series`] gives 0 (fewer than
+    /// two samples, `dt` not positive).
+    pub(crate) fn of(dt: f64, x: &[f64]) -> Option<SeriesPower> {
+        let n = x.len();
+        if n < 2 || dt.is_nan() || dt <= 0.0 {
+            return None;
+        }
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let mut buf: Vec<f64> = x.iter().map(|v| v - mean).collect();
+        let mut planner = RealFftPlanner::<f64>::new();
+        let fft = planner.plan_fft_forward(n);
+        let mut spec = fft.make_output_vec();
+        let power = fft
+            .process(&mut buf, &mut spec)
+            .ok()
+            .map(|()| spec.iter().map(|c| c.norm_sqr()).collect());
+        Some(SeriesPower {
+            power,
+            n,
+            df: 1.0 / (n as f64 * dt),
+        })
+    }
+
+    /// `|G/(1+L)|^2` at the bins `k / (N dt)` (0 at DC).
+    pub(crate) fn closed_power(&self, lp: &Loop) -> Vec<f64> {
+        (0..=self.n / 2)
+            .map(|k| {
+                if k == 0 {
+                    0.0
+                } else {
+                    lp.controller_closed(k as f64 * self.df).norm_sqr()
+                }
+            })
+            .collect()
+    }
+
+    /// The pulling (Hz RMS) for bin gains `h` of [`SeriesPower::closed_power`]; NaN if the
+    /// FFT failed.
+    pub(crate) fn pulling(&self, h: &[f64]) -> f64 {
+        let Some(power) = &self.power else {
+            return f64::NAN;
+        };
+        let n = self.n;
+        // Parseval: sum |y_t|^2 = (1/N) sum_k |Y_k|^2 over all N bins; the real FFT holds bins
+        // 0..=N/2, the others being conjugates.
+        let mut acc = 0.0;
+        for (k, (&c2, &h)) in power.iter().zip(h).enumerate() {
+            let w = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                1.0
+            } else {
+                2.0
+            };
+            acc += w * h * c2;
+        }
+        (acc / (n as f64 * n as f64)).sqrt()
+    }
+}
+
+/// `x` less the straight line through its first and last samples (`x` itself if shorter
+/// than two).
+pub(crate) fn detrended(x: &[f64]) -> Vec<f64> {
     let n = x.len();
-    if n < 2 || dt.is_nan() || dt <= 0.0 {
-        return 0.0;
+    if n < 2 {
+        return x.to_vec();
     }
-    let mean = x.iter().sum::<f64>() / n as f64;
-    let mut buf: Vec<f64> = x.iter().map(|v| v - mean).collect();
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(n);
-    let mut spec = fft.make_output_vec();
-    if fft.process(&mut buf, &mut spec).is_err() {
-        return f64::NAN;
-    }
-    // Parseval: sum |y_t|^2 = (1/N) sum_k |Y_k|^2 over all N bins; the real FFT holds bins
-    // 0..=N/2, the others being conjugates.
-    let df = 1.0 / (n as f64 * dt);
-    let mut acc = 0.0;
-    for (k, c) in spec.iter().enumerate() {
-        let h = if k == 0 {
-            0.0
-        } else {
-            lp.controller_closed(k as f64 * df).norm_sqr()
-        };
-        let w = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
-            1.0
-        } else {
-            2.0
-        };
-        acc += w * h * c.norm_sqr();
-    }
-    (acc / (n as f64 * n as f64)).sqrt()
+    let (a, b) = (x[0], x[n - 1]);
+    x.iter()
+        .enumerate()
+        .map(|(i, v)| v - (a + (b - a) * i as f64 / (n - 1) as f64))
+        .collect()
 }
 
 /// [`pulling_from_series`] after removing the straight line through the first and last
@@ -152,15 +210,8 @@ pub fn pulling_from_series(lp: &Loop, dt: f64, x: &[f64]) -> f64 {
 /// controller with fewer zeros at DC a ramp pulls without bound and this estimate does not
 /// apply.
 pub fn pulling_from_series_detrended(lp: &Loop, dt: f64, x: &[f64]) -> f64 {
-    let n = x.len();
-    if n < 2 {
+    if x.len() < 2 {
         return 0.0;
     }
-    let (a, b) = (x[0], x[n - 1]);
-    let y: Vec<f64> = x
-        .iter()
-        .enumerate()
-        .map(|(i, v)| v - (a + (b - a) * i as f64 / (n - 1) as f64))
-        .collect();
-    pulling_from_series(lp, dt, &y)
+    pulling_from_series(lp, dt, &detrended(x))
 }

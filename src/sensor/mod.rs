@@ -353,14 +353,34 @@ impl TwoArmLoop {
     #[inline]
     pub fn parts_hz(&self, f: f64) -> (Complex64, [Complex64; 2], Complex64, Complex64) {
         let w = 2.0 * PI * f;
+        self.parts_hz_with(f, self.delays().map(|d| cis_neg(w * d)))
+    }
+
+    /// The delays (s) of the loop's phasors: `[2 tau_13, 2 tau_12, tau_loop]`.
+    #[inline]
+    pub fn delays(&self) -> [f64; 3] {
+        [
+            2.0 * self.arms.tau_13,
+            2.0 * self.arms.tau_12,
+            self.loop_delay,
+        ]
+    }
+
+    /// [`TwoArmLoop::parts_hz`] given the phasors `exp(-i 2 pi f d)` of [`TwoArmLoop::delays`]
+    /// (the scan's walk advances them by rotation instead of three `sin_cos`).
+    #[inline]
+    pub fn parts_hz_with(
+        &self,
+        f: f64,
+        [e13, e12, el]: [Complex64; 3],
+    ) -> (Complex64, [Complex64; 2], Complex64, Complex64) {
+        let w = 2.0 * PI * f;
         let s = Complex64::new(0.0, w);
         let g = self.fast.eval(s);
         let [a, b] = self.sensor.mapping(s);
         let one = Complex64::new(1.0, 0.0);
-        let p13 = one - cis_neg(w * 2.0 * self.arms.tau_13);
-        let p12 = one - cis_neg(w * 2.0 * self.arms.tau_12);
-        let p = a * p13 + b * p12;
-        (g, [a, b], p, g * p * cis_neg(w * self.loop_delay))
+        let p = a * (one - e13) + b * (one - e12);
+        (g, [a, b], p, g * p * el)
     }
 
     /// Open loop at `f` Hz.

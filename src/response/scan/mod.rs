@@ -34,7 +34,7 @@
 
 mod open_loop;
 
-pub use open_loop::OpenLoop;
+pub use open_loop::{OpenLoop, Rotor, REANCHOR};
 
 use super::roots::{brent_min, brent_root_from};
 use crate::{Error, Result};
@@ -171,7 +171,7 @@ fn decade(f: f64) -> i32 {
 impl Acc<'_> {
     fn band(&mut self, f: f64) -> &mut BandSummary {
         let d = decade(f);
-        self.bands.entry(d).or_insert(BandSummary {
+        self.bands.entry(d).or_insert_with(|| BandSummary {
             f_lo: 10f64.powi(d),
             crossings: 0,
             worst: None,
@@ -308,6 +308,14 @@ fn walk(
         last.set((f, r.0));
         r
     };
+    // The walk's fine samples: the delay phasors advanced by rotation (`Rotor`).
+    let mut rotor = Rotor::new();
+    let mut ev_walk = |f: f64| {
+        evals.set(evals.get() + 1);
+        let r = lp.eval_env_walk(f, &mut rotor);
+        last.set((f, r.0));
+        r
+    };
     let ln_abs = |f: f64| mag(ev(f).0).ln();
     let mut acc = Acc {
         s,
@@ -361,7 +369,18 @@ fn walk(
     let mut amp_prev = (s.f_min, 0.0f64);
     let mut amp0 = 1.0 / mag(1.0 + l0);
     let mut best_sample = (amp0, s.f_min);
+    // The decade of the last sample (edges, Hz) and its sampled maximum amplification.
+    let (mut band_edges, mut band_max) = ((f64::INFINITY, 0.0), 0.0f64);
     let mut last_report = 0u64;
+    // `tan(max_step)` for the quadrant test of `walk_angle`, where it applies (0 < step < pi/2).
+    let angle_step = (
+        s.max_angle_step,
+        if s.max_angle_step > 0.0 && s.max_angle_step < 1.5 {
+            s.max_angle_step.tan()
+        } else {
+            f64::NAN
+        },
+    );
     let total = 1_000_000u64;
 
     while f0 < f_end {
@@ -372,12 +391,12 @@ fn walk(
         let fine = f1 - f0 > df_fine;
         let e1 = if fine && b0 >= ENVELOPE_SKIP {
             f1 = f0 + df_fine;
-            ev(f1)
+            ev_walk(f1)
         } else {
             let e = ev(f1);
             if fine && e.1 >= ENVELOPE_SKIP {
                 f1 = f0 + df_fine;
-                ev(f1)
+                ev_walk(f1)
             } else {
                 e
             }
@@ -422,16 +441,7 @@ fn walk(
         }
         // Winding: negative-real-axis crossings left of -1, with bisection.
         walk_angle(
-            &ev,
-            f0,
-            l0,
-            f1,
-            l1,
-            s.max_angle_step,
-            40,
-            &mut cw,
-            &mut ccw,
-            &mut wind,
+            &ev, f0, l0, f1, l1, angle_step, 40, &mut cw, &mut ccw, &mut wind,
         );
 
         if refine_all {
@@ -439,10 +449,24 @@ fn walk(
             if amp > best_sample.0 {
                 best_sample = (amp, f1);
             }
-            let band = acc.band(f1);
-            if amp > band.max_amplification {
-                band.max_amplification = amp;
-                band.max_amplification_f = f1;
+            // The decade's map entry only when the decade changes or its maximum grows
+            // (`log10` and a map lookup per sample were 3 % of a scan); strictly inside
+            // the cached decade's edges (1e-12, far above `log10`'s rounding).
+            let in_band = f1 >= band_edges.0 && f1 < band_edges.1;
+            if !in_band || amp > band_max {
+                let band = acc.band(f1);
+                if amp > band.max_amplification {
+                    band.max_amplification = amp;
+                    band.max_amplification_f = f1;
+                }
+                band_max = band.max_amplification;
+                if !in_band {
+                    let d = decade(f1);
+                    band_edges = (
+                        10f64.powi(d) * (1.0 + 1e-12),
+                        10f64.powi(d + 1) * (1.0 - 1e-12),
+                    );
+                }
             }
             if amp0 > amp_prev.1
                 && amp0 >= amp
@@ -525,22 +549,35 @@ fn walk_angle(
     l0: Complex64,
     f1: f64,
     l1: Complex64,
-    max_step: f64,
+    (max_step, tan_step): (f64, f64),
     depth: u32,
     cw: &mut u64,
     ccw: &mut u64,
     wind: &mut f64,
 ) {
     let (w0, w1) = (1.0 + l0, 1.0 + l1);
-    // arg(w1 / w0) without the division.
-    let d = (w1 * w0.conj()).arg();
-    if d.abs() > max_step && depth > 0 {
+    // arg(w1 / w0) without the division. Whether it exceeds max_step by a quadrant test
+    // (Re > 0 and |Im| <= tan(max_step) Re), then `atan` of the ratio where |arg| <= pi/4:
+    // `atan2` was 6 % of a scan. NaN tan_step (a step outside (0, 1.5)): `arg` for both.
+    let z = w1 * w0.conj();
+    let too_big = if tan_step.is_nan() {
+        z.arg().abs() > max_step
+    } else {
+        !(z.re > 0.0 && z.im.abs() <= tan_step * z.re)
+    };
+    if too_big && depth > 0 {
         let fm = 0.5 * (f0 + f1);
         let lm = ev(fm).0;
-        walk_angle(ev, f0, l0, fm, lm, max_step, depth - 1, cw, ccw, wind);
-        walk_angle(ev, fm, lm, f1, l1, max_step, depth - 1, cw, ccw, wind);
+        let st = (max_step, tan_step);
+        walk_angle(ev, f0, l0, fm, lm, st, depth - 1, cw, ccw, wind);
+        walk_angle(ev, fm, lm, f1, l1, st, depth - 1, cw, ccw, wind);
         return;
     }
+    let d = if z.re > 0.0 && z.im.abs() <= z.re {
+        (z.im / z.re).atan()
+    } else {
+        z.arg()
+    };
     *wind += d;
     // With |d| <= max_step < pi/2 a crossing of the negative axis has both ends with Re < 0.
     if w0.re < 0.0 && w1.re < 0.0 && (w0.im >= 0.0) != (w1.im >= 0.0) {
