@@ -173,7 +173,7 @@ impl LagrangeDelay {
         let len = (max_delay.ceil() as usize + lagrange.half() + 2).next_power_of_two();
         Ok(LagrangeDelay {
             lagrange,
-            buf: vec![0.0; 2 * len],
+            buf: vec![0.0; len + MAX_POINTS],
             mask: len - 1,
             head: 0,
             max_delay,
@@ -192,7 +192,8 @@ impl LagrangeDelay {
         &self.lagrange
     }
 
-    /// Ring-buffer length in samples (stored twice, mirrored: the memory is 16 bytes each).
+    /// Ring-buffer length in samples (8 bytes each, plus a mirrored guard of the first
+    /// [`MAX_POINTS`]).
     pub fn capacity(&self) -> usize {
         self.mask + 1
     }
@@ -200,11 +201,16 @@ impl LagrangeDelay {
     /// Appends the newest sample.
     #[inline]
     pub fn push(&mut self, x: f64) {
-        // Mirrored: every sample is stored at i and i + len, so any window of <= len samples
-        // is one contiguous slice (the dot product vectorises, no index masking per tap).
+        // The first MAX_POINTS samples are mirrored after the ring (at i + len), so a window
+        // of <= MAX_POINTS points starting anywhere in the ring is one contiguous slice (the
+        // dot product vectorises, no index masking per tap). Mirroring the whole ring did the
+        // same with twice the memory and a second stream of writes (~25 % of a 33 s LISA
+        // arm's run time went to that memory).
         let i = self.head & self.mask;
         self.buf[i] = x;
-        self.buf[i + self.mask + 1] = x;
+        if i < MAX_POINTS {
+            self.buf[i + self.mask + 1] = x;
+        }
         self.head = self.head.wrapping_add(1);
     }
 
@@ -313,6 +319,36 @@ impl LagrangeDelay {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reads straddling the ring's end see the mirrored guard, not stale samples: a ramp is
+    /// interpolated exactly by any Lagrange order, so every read is `newest - d` at every
+    /// write position over three wraps (orders 31 and 3, integer and fractional delays).
+    #[test]
+    fn reads_across_the_ring_end_are_exact_on_a_ramp() {
+        for order in [31, 3] {
+            let mut line = LagrangeDelay::new(Lagrange::new(order).unwrap(), 40.0).unwrap();
+            let len = line.capacity();
+            let taps: Vec<Tap> = [16.0, 17.25, 29.5, 40.0]
+                .iter()
+                .map(|&d| line.tap(d))
+                .collect();
+            for n in 0..3 * len + 7 {
+                line.push(n as f64);
+                if n < 64 {
+                    continue; // (the line starts empty: zeros before sample 0)
+                }
+                for t in &taps {
+                    let want = n as f64 - t.delay;
+                    let got = line.read_tap(t);
+                    assert!(
+                        (got - want).abs() < 1e-9 * n as f64,
+                        "order {order}, n {n}, d {}: {got} vs {want}",
+                        t.delay
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn weights_sum_to_one_and_hit_nodes() {

@@ -74,6 +74,10 @@ pub trait SimModel<const N: usize> {
     /// [`SimConfig::doppler`]: a model that takes its Doppler elsewhere (the two-arm model,
     /// per arm) says `false`, and [`drive`] then passes 0 without evaluating it.
     const SINGLE_ARM_DOPPLER: bool = true;
+    /// Whether [`Simulation::run`] drives this model with its loop compiled for AVX2 (when
+    /// the CPU has it; same bits either way). The two-arm model gains ~20 % (paired bench);
+    /// the GRACE-FO models ran ~5 % slower that way, so they say `false`.
+    const AVX2_LOOP: bool = false;
     /// A fresh state for noise seed `seed`.
     fn state(&self, seed: u64) -> Self::State;
     /// The Doppler the master beat note holds at the coming sample, given the one-way
@@ -200,17 +204,8 @@ macro_rules! registry {
 
             fn run<S: FrameSink>(&self, cfg: &SimConfig, seed: u64, sink: &mut S, ctl: Control)
                 -> Result<Outcome> {
-                #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: only on a CPU with AVX2.
-                    return unsafe {
-                        match self {
-                            $(Loops::$var(m) => drive_avx2(m.as_ref(), cfg, seed, sink, ctl),)*
-                        }
-                    };
-                }
                 match self {
-                    $(Loops::$var(m) => drive(m.as_ref(), cfg, seed, sink, ctl),)*
+                    $(Loops::$var(m) => drive_as_asked(m.as_ref(), cfg, seed, sink, ctl),)*
                 }
             }
 
@@ -351,6 +346,24 @@ fn stretch<const CLOSED: bool, const N: usize, M: SimModel<N>, S: FrameSink<N>>(
         *n += 1;
     }
     Ok(None)
+}
+
+/// [`drive`], or [`drive_avx2`] for a model that asks for it ([`SimModel::AVX2_LOOP`]) on a
+/// CPU with AVX2.
+#[inline(always)]
+fn drive_as_asked<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
+    model: &M,
+    cfg: &SimConfig,
+    seed: u64,
+    sink: &mut S,
+    ctl: Control,
+) -> Result<Outcome> {
+    #[cfg(target_arch = "x86_64")]
+    if M::AVX2_LOOP && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: only on a CPU with AVX2.
+        return unsafe { drive_avx2(model, cfg, seed, sink, ctl) };
+    }
+    drive(model, cfg, seed, sink, ctl)
 }
 
 /// [`drive`] compiled for AVX2: everything it inlines (the model's step, the arm reads, the

@@ -13,7 +13,7 @@ use num_complex::Complex64;
 use std::sync::Arc;
 
 /// The longest round trip the model accepts, in samples: 2^25 (336 s at 100 kHz), so each
-/// arm's delay line (mirrored ring, 16 bytes a sample) stays under 1.1 GB.
+/// arm's delay line (a power-of-two ring, 8 bytes a sample) stays under 540 MB.
 pub const MAX_ROUND_TRIP_SAMPLES: f64 = (1u64 << 25) as f64;
 
 /// The round-trip Doppler (Hz) one arm adds to the light back at the master.

@@ -172,6 +172,10 @@ const OTHER_TOOLS: &[&str] = &[
     "--nocapture",
     "--exact",
     "--test-threads",
+    "--report-time",
+    "--tests",
+    // divan's (`cargo bench ... -- --sample-count N`)
+    "--sample-count",
 ];
 
 fn docs() -> Vec<(String, String)> {
