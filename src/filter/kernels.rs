@@ -76,21 +76,12 @@ impl FirstOrderChain {
 }
 
 /// `y = g u`, then per section `out = y + x`, `x' = (x + k y) - e x`, `y = out`, for a
-/// chain of known length: the inputs `y_i` first (the serial sums, as the loop would form
-/// them), then the updates, which are independent of each other and run four lanes wide.
+/// chain of known length (unrolled). Forming all section inputs first and then updating four
+/// lanes wide counted fewer instructions but ran the hifi model 7-43 % slower (paired bench:
+/// the inputs go through a stack array), so the sections run one after the other.
 #[inline(always)]
 fn chain<const N: usize>(g: f64, k: &[f64; N], e: &[f64; N], x: &mut [f64; N], u: f64) -> f64 {
-    let mut yin = [0.0; N];
-    let mut y = g * u;
-    for i in 0..N {
-        yin[i] = y;
-        y += x[i];
-    }
-    for i in 0..N {
-        let x0 = x[i];
-        x[i] = (x0 + k[i] * yin[i]) - e[i] * x0;
-    }
-    y
+    chain_any(g, k, e, x, u)
 }
 
 /// [`chain`] for any length (the same arithmetic, one section at a time).
@@ -222,8 +213,8 @@ mod tests {
             .collect()
     }
 
-    /// The unrolled chain (inputs first, then the updates four lanes wide) is the section
-    /// by section loop bit for bit, at every unrolled length and past it.
+    /// The unrolled chain is the section by section loop bit for bit, at every unrolled
+    /// length and past it.
     #[test]
     fn the_unrolled_chain_is_the_plain_loop_bit_for_bit() {
         for n in 1..=14 {

@@ -204,8 +204,7 @@ impl LagrangeDelay {
         // The first MAX_POINTS samples are mirrored after the ring (at i + len), so a window
         // of <= MAX_POINTS points starting anywhere in the ring is one contiguous slice (the
         // dot product vectorises, no index masking per tap). Mirroring the whole ring did the
-        // same with twice the memory and a second stream of writes (~25 % of a 33 s LISA
-        // arm's run time went to that memory).
+        // same with twice the memory and a second stream of writes.
         let i = self.head & self.mask;
         self.buf[i] = x;
         if i < MAX_POINTS {
@@ -340,8 +339,13 @@ mod tests {
                 for t in &taps {
                     let want = n as f64 - t.delay;
                     let got = line.read_tap(t);
+                    // Rounding bound of an (N+1)-term dot product with |x| <= n, plus the
+                    // weights' own rounding: (N + 3) eps sum|w| n (a guard of one sample
+                    // fails it by orders of magnitude).
+                    let sum_w: f64 = t.w[..=order].iter().map(|w| w.abs()).sum();
+                    let tol = (order + 3) as f64 * f64::EPSILON * sum_w * n as f64;
                     assert!(
-                        (got - want).abs() < 1e-9 * n as f64,
+                        (got - want).abs() <= tol,
                         "order {order}, n {n}, d {}: {got} vs {want}",
                         t.delay
                     );

@@ -135,26 +135,28 @@ impl PowerLawNoise {
     #[inline(always)]
     pub fn sample(&self, st: &mut PowerLawNoiseState) -> f64 {
         let w = self.sigma * gaussian(&mut st.rng);
-        // (tests in the order of the common sources, laser -1 and shot +1: two compares
-        // instead of a jump table)
-        if self.exponent == -1 {
-            st.s1 += w;
-            st.s1
-        } else if self.exponent == 1 {
-            let y = w - st.s1;
-            st.s1 = w;
-            y
-        } else if self.exponent == -2 {
-            st.s1 += w;
-            st.s2 += st.s1;
-            st.s2
-        } else if self.exponent == 2 {
-            let y = w - 2.0 * st.s1 + st.s2;
-            st.s2 = st.s1;
-            st.s1 = w;
-            y
-        } else {
-            w
+        match self.exponent {
+            -2 => {
+                st.s1 += w;
+                st.s2 += st.s1;
+                st.s2
+            }
+            -1 => {
+                st.s1 += w;
+                st.s1
+            }
+            1 => {
+                let y = w - st.s1;
+                st.s1 = w;
+                y
+            }
+            2 => {
+                let y = w - 2.0 * st.s1 + st.s2;
+                st.s2 = st.s1;
+                st.s1 = w;
+                y
+            }
+            _ => w,
         }
     }
 

@@ -75,8 +75,9 @@ pub trait SimModel<const N: usize> {
     /// per arm) says `false`, and [`drive`] then passes 0 without evaluating it.
     const SINGLE_ARM_DOPPLER: bool = true;
     /// Whether [`Simulation::run`] drives this model with its loop compiled for AVX2 (when
-    /// the CPU has it; same bits either way). The two-arm model gains ~20 % (paired bench);
-    /// the GRACE-FO models ran ~5 % slower that way, so they say `false`.
+    /// the CPU has it; same bits either way). The two-arm model says `true` (7 % fewer
+    /// instructions per sample); the GRACE-FO models keep the portable loop, which an earlier
+    /// AVX2 trial found ~5 % faster for them (docs/performance.md).
     const AVX2_LOOP: bool = false;
     /// A fresh state for noise seed `seed`.
     fn state(&self, seed: u64) -> Self::State;
@@ -368,8 +369,8 @@ fn drive_as_asked<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
 
 /// [`drive`] compiled for AVX2: everything it inlines (the model's step, the arm reads, the
 /// noise draws, root chains) gets three-operand and four-lane instructions. No FMA is enabled
-/// and Rust never contracts `a * b + c`, so the bits are [`drive`]'s (the hifi, econ and
-/// two-arm run.npz hashes are unchanged); ~7 % fewer instructions per two-arm sample.
+/// and Rust never contracts `a * b + c`, so the bits are [`drive`]'s (the two-arm run.npz hash
+/// is unchanged); ~7 % fewer instructions per two-arm sample.
 ///
 /// # Safety
 /// Only on a CPU with AVX2.

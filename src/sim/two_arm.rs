@@ -299,7 +299,8 @@ impl SimModel<NCHAN> for TwoArm {
     const CHANNELS: ChannelSet<NCHAN> = TWO_ARM_CHANNELS;
     // Each arm's Doppler is the model's own (`TwoArmSpec::doppler`).
     const SINGLE_ARM_DOPPLER: bool = false;
-    // Its loop is mostly filter and dot-product arithmetic: AVX2 code runs it ~20 % faster.
+    // Its loop is mostly filter and dot-product arithmetic: under AVX2 callgrind counted
+    // 1085 -> 1018 instructions per sample.
     const AVX2_LOOP: bool = true;
 
     fn state(&self, seed: u64) -> TwoArmState {
