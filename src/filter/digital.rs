@@ -2,6 +2,7 @@
 //! (the tree in `tree.rs`, its arithmetic in `kernels.rs`).
 
 use super::kernels::{cascade_step, dot};
+use super::plan::Plan;
 use super::tree::{build, rel_degree, Node};
 use super::Method;
 use crate::error::{Error, Result};
@@ -31,6 +32,8 @@ use std::f64::consts::PI;
 #[derive(Debug, Clone)]
 pub struct DigitalFilter {
     root: Node,
+    /// The tree flattened for the per-sample step.
+    plan: Plan,
     fs: f64,
     d: f64,
     len: usize,
@@ -57,6 +60,8 @@ impl super::Process for DigitalFilter {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DigitalFilterState {
     x: Vec<f64>,
+    /// The plan's registers (scratch: overwritten every sample before they are read).
+    r: Vec<f64>,
 }
 
 impl DigitalFilterState {
@@ -126,6 +131,7 @@ impl DigitalFilter {
         Ok(DigitalFilter {
             d: root.feedthrough(),
             len,
+            plan: Plan::of(&root),
             root,
             fs,
             c,
@@ -140,6 +146,7 @@ impl DigitalFilter {
     pub fn state(&self) -> DigitalFilterState {
         DigitalFilterState {
             x: vec![0.0; self.len],
+            r: vec![0.0; self.plan.registers()],
         }
     }
 
@@ -164,8 +171,20 @@ impl DigitalFilter {
             Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `avx2` is set only on a CPU that has it.
-            n if self.avx2 => unsafe { n.step_avx2(&mut st.x, u) },
-            n => n.step(&mut st.x, u),
+            _ if self.avx2 => unsafe { self.plan.step_avx2(&mut st.x, &mut st.r, u) },
+            _ => self.plan.step(&mut st.x, &mut st.r, u),
+        }
+    }
+
+    /// [`Self::step`] with the whole walk inlined into the caller: for a loop compiled for
+    /// AVX2 (the two-arm model's), where it saves the out-of-line call and its register
+    /// spills. The same operations, so the same bits.
+    #[inline(always)]
+    pub fn step_inline(&self, st: &mut DigitalFilterState, u: f64) -> f64 {
+        match &self.root {
+            Node::Chain(c) => c.step(&mut st.x, u),
+            Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
+            _ => self.plan.run(&mut st.x, &mut st.r, u),
         }
     }
 

@@ -43,6 +43,7 @@ mod digital;
 mod fir;
 mod kernels;
 pub mod lagrange;
+mod plan;
 mod section;
 mod spline;
 mod tree;

@@ -4,7 +4,7 @@
 //! proper), and each node's step, output and response.
 
 use super::bilinear::discretise_zpk;
-use super::kernels::{bank_step, cascade_step, sum4, FirstOrderChain};
+use super::kernels::{sum4, FirstOrderChain};
 use super::section::{split, Section};
 use super::Method;
 use crate::error::{Error, Result};
@@ -95,73 +95,6 @@ impl Node {
                 y
             }
             Node::Bank { d_sum, .. } => d_sum * u + sum4(x),
-        }
-    }
-
-    /// One sample (out of line: one copy of the walk for the whole crate).
-    #[inline(never)]
-    pub(super) fn step(&self, x: &mut [f64], u: f64) -> f64 {
-        self.walk::<true>(x, u)
-    }
-
-    /// [`Node::step`] compiled for AVX2 (the leaves' arrays four lanes wide, three-operand
-    /// instructions): the same operations in the same order, so the same bits.
-    ///
-    /// # Safety
-    /// Only on a CPU with AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline(never)]
-    pub(super) unsafe fn step_avx2(&self, x: &mut [f64], u: f64) -> f64 {
-        self.walk::<true>(x, u)
-    }
-
-    /// Two levels of series and parallel nodes and their leaves (gain, chain, cascade, bank)
-    /// stepped inline (`TOP`: this node's children are walked one level further); deeper
-    /// nesting recurses through [`Node::step`].
-    #[inline(always)]
-    fn walk<const TOP: bool>(&self, x: &mut [f64], u: f64) -> f64 {
-        #[inline(always)]
-        fn kid<const TOP: bool>(c: &Node, x: &mut [f64], u: f64) -> f64 {
-            if TOP {
-                c.walk::<false>(x, u)
-            } else {
-                c.step_leaf(x, u)
-            }
-        }
-        match self {
-            Node::Series(v) => {
-                let mut y = u;
-                let mut rest = x;
-                for (c, n) in v {
-                    let (mine, tail) = rest.split_at_mut(*n);
-                    y = kid::<TOP>(c, mine, y);
-                    rest = tail;
-                }
-                y
-            }
-            Node::Parallel(v) => {
-                let mut y = 0.0;
-                let mut rest = x;
-                for (c, n) in v {
-                    let (mine, tail) = rest.split_at_mut(*n);
-                    y += kid::<TOP>(c, mine, u);
-                    rest = tail;
-                }
-                y
-            }
-            leaf => leaf.step_leaf(x, u),
-        }
-    }
-
-    #[inline(always)]
-    fn step_leaf(&self, x: &mut [f64], u: f64) -> f64 {
-        match self {
-            Node::Gain(g) => g * u,
-            Node::Cascade { g, secs } => cascade_step(*g, secs, x, u),
-            Node::Chain(c) => c.step(x, u),
-            Node::Bank { d_sum, k, e } => bank_step(*d_sum, k, e, x, u),
-            nested => nested.step(x, u),
         }
     }
 
@@ -399,50 +332,4 @@ fn build_sum(v: &[Lti], fs: f64, method: Method, origin: &str, strip: usize) -> 
     }
     rest.push(bank);
     Ok(Node::Parallel(rest.into_iter().map(child).collect()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::f64::consts::PI;
-
-    fn zpk(k: f64, zeros_hz: &[f64], poles_hz: &[f64]) -> Lti {
-        let r = |f: &f64| Complex64::new(-2.0 * PI * f, 0.0);
-        Lti::Zpk {
-            k,
-            zeros: zeros_hz.iter().map(r).collect(),
-            poles: poles_hz.iter().map(r).collect(),
-        }
-    }
-
-    /// The AVX2 build of the walk gives the portable build's bits on a nested tree (a
-    /// series of a chain and a parallel of a chain and a bank, as the LISA controller).
-    #[test]
-    fn the_avx2_walk_is_the_portable_walk_bit_for_bit() {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if !std::arch::is_x86_feature_detected!("avx2") {
-                return;
-            }
-            let bank: Vec<Lti> = (0..9)
-                .map(|i| zpk(1e-3 * (i + 1) as f64, &[], &[3e-3 * 10f64.powi(i)]))
-                .collect();
-            let lti = Lti::Product(vec![
-                zpk(20.0, &[0.0, 36.6e-6], &[0.8e-6, 185e-6]),
-                Lti::Sum(vec![zpk(1.0, &[], &[3e-3, 0.238]), Lti::Sum(bank)]),
-            ]);
-            let node = build(&lti, 1e5, Method::Bilinear, "test", 0).unwrap();
-            assert!(matches!(node, Node::Series(_)), "{node:?}");
-            let n = node.state_len();
-            let (mut xa, mut xb) = (vec![0.0; n], vec![0.0; n]);
-            for i in 0..5000 {
-                let u = (i as f64 * 0.37).sin() * 1e3 + (i % 7) as f64;
-                let a = node.step(&mut xa, u);
-                // SAFETY: AVX2 was detected above.
-                let b = unsafe { node.step_avx2(&mut xb, u) };
-                assert_eq!(a.to_bits(), b.to_bits(), "sample {i}");
-                assert!(xa.iter().zip(&xb).all(|(p, q)| p.to_bits() == q.to_bits()));
-            }
-        }
-    }
 }

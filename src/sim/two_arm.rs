@@ -33,9 +33,7 @@ pub use super::two_arm_input::{
     arm_doppler, read_csv, ArmDopplerInput, TwoArmSpec, MAX_ROUND_TRIP_SAMPLES,
 };
 use super::SimModel;
-use crate::filter::{
-    DigitalFilter, DigitalFilterState, Lagrange, LagrangeDelay, Method, Process, Tap,
-};
+use crate::filter::{DigitalFilter, DigitalFilterState, Lagrange, LagrangeDelay, Method, Tap};
 use crate::lti::Lti;
 use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
 use crate::sensor::{AnySensor, TwoArmLoop};
@@ -358,8 +356,10 @@ impl SimModel<NCHAN> for TwoArm {
                 None => *st.hold.insert([d13, d12]),
             };
             let (e13, e12) = (beat13 + h[0], beat12 + h[1]);
-            let s = self.hp.process(&mut st.hp, e13 + e12) - self.hm.process(&mut st.hm, e13 - e12);
-            (s, -self.g.process(&mut st.g, s))
+            // (inlined: this loop is compiled for AVX2, see `AVX2_LOOP`)
+            let s = self.hp.step_inline(&mut st.hp, e13 + e12)
+                - self.hm.step_inline(&mut st.hm, e13 - e12);
+            (s, -self.g.step_inline(&mut st.g, s))
         } else {
             (0.0, 0.0)
         };
