@@ -4,8 +4,8 @@
 
 use super::budget::{noise_budget, BudgetInputs, NoiseBudget};
 use super::grid::frequency_grid;
-use super::margins::{margins_on_grid, MarginSettings, Margins};
-use super::nyquist::{nyquist, NyquistVerdict};
+use super::margins::{grid_values, margins_on_values, MarginSettings, Margins};
+use super::nyquist::{nyquist_on_values, NyquistVerdict};
 use super::poles::{growing_poles, PoleSearch};
 use super::pulling::{detrended, pulling_from_psd, pulling_from_psd_bins, SeriesPower};
 use super::Loop;
@@ -52,8 +52,10 @@ pub fn analyze_loop(
 ) -> LoopReport {
     let nulls = lp.nulls(settings.grid.f_max);
     let grid = frequency_grid(&settings.grid, &nulls);
-    let margins = margins_on_grid(lp, settings, &grid, &nulls);
-    let (nyq, refused) = match nyquist(lp, &grid) {
+    // The grid's values of L serve both the margins and the Nyquist walk.
+    let ls = grid_values(lp, &grid);
+    let margins = margins_on_values(lp, settings, &grid, &nulls, &ls);
+    let (nyq, refused) = match nyquist_on_values(lp, &grid, &ls) {
         Ok(v) => (Some(v), None),
         Err(e) => (None, Some(e.to_string())),
     };

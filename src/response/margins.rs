@@ -152,7 +152,28 @@ pub fn margins_on_grid(
     grid: &[f64],
     nulls: &[f64],
 ) -> Margins {
-    let ls: Vec<Complex64> = grid.iter().map(|&f| lp.open_loop(f)).collect();
+    margins_on_values(lp, settings, grid, nulls, &grid_values(lp, grid))
+}
+
+/// `L` at every point of `grid` ([`Loop::open_loop`]): what [`margins_on_values`] and
+/// [`super::nyquist::nyquist_on_values`] start from, so that a caller running both on one
+/// grid evaluates the loop there once.
+pub fn grid_values(lp: &Loop, grid: &[f64]) -> Vec<Complex64> {
+    grid.iter().map(|&f| lp.open_loop(f)).collect()
+}
+
+/// [`margins_on_grid`] with `ls[i] = L(grid[i])` already evaluated ([`grid_values`]).
+///
+/// # Panics
+/// If `ls` and `grid` differ in length (a caller's bug, not input).
+pub fn margins_on_values(
+    lp: &Loop,
+    settings: &MarginSettings,
+    grid: &[f64],
+    nulls: &[f64],
+    ls: &[Complex64],
+) -> Margins {
+    assert_eq!(ls.len(), grid.len(), "one value of L per grid point");
     let ln_abs_l = |u: f64| lp.open_loop(u.exp()).norm().ln();
     let tol_u = 1e-12;
 

@@ -68,6 +68,18 @@ pub struct NyquistVerdict {
 /// poles or poles on the imaginary axis other than at the origin, or whose tail cannot be
 /// bounded (improper loop).
 pub fn nyquist(lp: &Loop, grid: &[f64]) -> Result<NyquistVerdict> {
+    nyquist_on_values(lp, grid, &super::margins::grid_values(lp, grid))
+}
+
+/// [`nyquist`] with `ls[i] = L(grid[i])` already evaluated
+/// ([`super::margins::grid_values`]): the walk uses these values at the grid points instead
+/// of evaluating `L` there again (the same numbers, so the same verdict; each still counts
+/// as an evaluation).
+///
+/// # Panics
+/// If `ls` and `grid` differ in length (a caller's bug, not input).
+pub fn nyquist_on_values(lp: &Loop, grid: &[f64], ls: &[Complex64]) -> Result<NyquistVerdict> {
+    assert_eq!(ls.len(), grid.len(), "one value of L per grid point");
     let mut all_poles = lp.controller.poles();
     if let Arm::Rational(t) = &lp.arm {
         all_poles.extend(t.poles());
@@ -187,22 +199,32 @@ pub fn nyquist(lp: &Loop, grid: &[f64]) -> Result<NyquistVerdict> {
         eps = 0.0;
         f_start = 0.0;
     }
-    let mut pts: Vec<f64> = vec![f_start];
-    pts.extend(grid.iter().copied().filter(|&f| f > f_start && f < f_end));
+    // The walk's fixed points, each with its grid value of L where it is a grid point.
+    let mut pts: Vec<(f64, Option<Complex64>)> = vec![(f_start, None)];
+    pts.extend(
+        grid.iter()
+            .zip(ls)
+            .filter(|(&f, _)| f > f_start && f < f_end)
+            .map(|(&f, &l)| (f, Some(l))),
+    );
     // Continue above the grid, log-spaced, to f_end.
-    let mut f = pts.last().copied().unwrap_or(f_start).max(grid_top);
+    let mut f = pts.last().map_or(f_start, |p| p.0).max(grid_top);
     while f < f_end {
         f = (f * 1.05).min(f_end);
-        pts.push(f);
+        pts.push((f, None));
     }
-    if *pts.last().unwrap_or(&0.0) < f_end {
-        pts.push(f_end);
+    if pts.last().map_or(0.0, |p| p.0) < f_end {
+        pts.push((f_end, None));
     }
+    let at = |w: &mut Walker, (f, l): (f64, Option<Complex64>)| match l {
+        Some(l) => w.with_l(Complex64::new(0.0, 2.0 * PI * f), l),
+        None => w.at_f(f),
+    };
     let mut pos = 0.0;
-    let mut prev = w.at_f(pts[0]);
+    let mut prev = at(&mut w, pts[0]);
     for k in 1..pts.len() {
-        let next = w.at_f(pts[k]);
-        pos += w.axis_step(pts[k - 1], pts[k], prev, next, max_df, 0);
+        let next = at(&mut w, pts[k]);
+        pos += w.axis_step(pts[k - 1].0, pts[k].0, prev, next, max_df, 0);
         prev = next;
     }
     if w.evaluations >= MAX_EVALUATIONS {
@@ -240,61 +262,84 @@ struct Walker<'a> {
     min_distance_f: f64,
 }
 
-/// `(1 + L, L)` at a point.
-type Pt = (Complex64, Complex64);
+/// `(1 + L, L, |L|)` at a point; `|L|` is kept because [`Walker::too_coarse`] reads it at
+/// both ends of every step, and a point ends two steps.
+type Pt = (Complex64, Complex64, f64);
 
 impl Walker<'_> {
     fn at_s(&mut self, s: Complex64) -> Pt {
-        self.evaluations += 1;
         let l = self.lp.open_loop_s(s);
+        self.with_l(s, l)
+    }
+
+    /// The point `s` where `L(s) = l` (evaluated here or given): counted as an evaluation.
+    fn with_l(&mut self, s: Complex64, l: Complex64) -> Pt {
+        self.evaluations += 1;
         let w = 1.0 + l;
         let d = w.norm();
         if d < self.min_distance {
             self.min_distance = d;
             self.min_distance_f = s.im / (2.0 * PI);
         }
-        (w, l)
+        (w, l, l.norm())
     }
 
     fn at_f(&mut self, f: f64) -> Pt {
         self.at_s(Complex64::new(0.0, 2.0 * PI * f))
     }
 
-    fn too_coarse(a: Pt, b: Pt) -> bool {
-        let dw = (b.0 / a.0).arg().abs();
+    /// Whether the step from `a` to `b`, over which `1 + L` turns by `turn` (rad, the value
+    /// the step returns when it is not split), is too long. The phase of `L` is looked at
+    /// only when that of `1 + L` does not already decide.
+    fn too_coarse(turn: f64, a: Pt, b: Pt) -> bool {
+        let dw = turn.abs();
+        if dw.is_nan() || dw > 0.2 {
+            return true;
+        }
+        // (`> 0.2` as before, not `<= 0.2` negated: both `|L|` NaN count as small.)
+        let big = a.2.max(b.2) > 0.2;
+        if !big {
+            return false;
+        }
         let dl = (b.1 / a.1).arg().abs();
-        let big = a.1.norm().max(b.1.norm()) > 0.2;
-        dw.is_nan() || dw > 0.2 || (big && (dl.is_nan() || dl > 0.5))
+        dl.is_nan() || dl > 0.5
     }
 
     /// Phase change of `1 + L` from `f0` to `f1` (Hz), subdividing as needed.
     fn axis_step(&mut self, f0: f64, f1: f64, a: Pt, b: Pt, max_df: f64, depth: u32) -> f64 {
-        if depth < 60
-            && self.evaluations < MAX_EVALUATIONS
-            && (Self::too_coarse(a, b) || f1 - f0 > max_df)
-            && f1 - f0 > 1e-14 * f1
-        {
-            let fm = if f0 > 0.0 && f1 / f0 < 1.5 || f0 == 0.0 {
-                0.5 * (f0 + f1)
-            } else {
-                (f0 * f1).sqrt()
-            };
-            let m = self.at_f(fm);
-            return self.axis_step(f0, fm, a, m, max_df, depth + 1)
-                + self.axis_step(fm, f1, m, b, max_df, depth + 1);
+        let may_split = depth < 60 && self.evaluations < MAX_EVALUATIONS && f1 - f0 > 1e-14 * f1;
+        // A step longer than `max_df` is split whatever the phases do: they are not
+        // computed for it.
+        let turn = if may_split && f1 - f0 > max_df {
+            None
+        } else {
+            Some((b.0 / a.0).arg())
+        };
+        match turn {
+            Some(t) if !may_split || !Self::too_coarse(t, a, b) => t,
+            _ => {
+                let fm = if f0 > 0.0 && f1 / f0 < 1.5 || f0 == 0.0 {
+                    0.5 * (f0 + f1)
+                } else {
+                    (f0 * f1).sqrt()
+                };
+                let m = self.at_f(fm);
+                self.axis_step(f0, fm, a, m, max_df, depth + 1)
+                    + self.axis_step(fm, f1, m, b, max_df, depth + 1)
+            }
         }
-        (b.0 / a.0).arg()
     }
 
     /// Phase change of `1 + L` along the indentation from `th0` to `th1`.
     fn arc_step(&mut self, eps: f64, th0: f64, th1: f64, a: Pt, b: Pt, depth: u32) -> f64 {
-        if depth < 40 && self.evaluations < MAX_EVALUATIONS && Self::too_coarse(a, b) {
+        let turn = (b.0 / a.0).arg();
+        if depth < 40 && self.evaluations < MAX_EVALUATIONS && Self::too_coarse(turn, a, b) {
             let tm = 0.5 * (th0 + th1);
             let m = self.at_s(Complex64::from_polar(eps, tm));
             return self.arc_step(eps, th0, tm, a, m, depth + 1)
                 + self.arc_step(eps, tm, th1, m, b, depth + 1);
         }
-        (b.0 / a.0).arg()
+        turn
     }
 }
 

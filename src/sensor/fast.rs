@@ -75,13 +75,31 @@ fn pow(z: Complex64, m: u32) -> Complex64 {
     }
 }
 
+/// `w^m` (`m >= 1`) by the square-and-multiply of `f64::powi`'s runtime routine
+/// (`__powidf2`: the same products in the same order, so the same bits), inlined: the call
+/// was 2 % of a LISA scan.
+#[inline(always)]
+fn powi(mut w: f64, mut m: u32) -> f64 {
+    let mut r = 1.0;
+    loop {
+        if m & 1 == 1 {
+            r *= w;
+        }
+        m >>= 1;
+        if m == 0 {
+            return r;
+        }
+        w *= w;
+    }
+}
+
 /// `x (i w)^m`: `w^m` and `m` quarter turns.
 #[inline(always)]
 fn origin_power(x: Complex64, w: f64, m: u32) -> Complex64 {
     if m == 0 {
         return x;
     }
-    let x = x * w.powi(m as i32);
+    let x = x * powi(w, m);
     match m % 4 {
         0 => x,
         1 => Complex64::new(-x.im, x.re),
@@ -248,6 +266,22 @@ impl FastLti {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inlined_powi_has_the_bits_of_f64_powi() {
+        // Frequencies over the scans' range (and past f64's square root, where products
+        // overflow), odd mantissas so that every product rounds; exponents past the largest
+        // multiplicity a design has.
+        let mut w = 1.234_567_891_234_5e-7;
+        while w < 1e200 {
+            for m in 1..=12u32 {
+                // A runtime exponent, as in `origin_power`: the call to the runtime routine.
+                let e = std::hint::black_box(m as i32);
+                assert_eq!(powi(w, m).to_bits(), w.powi(e).to_bits(), "{w}^{m}");
+            }
+            w *= 2.718_281_9;
+        }
+    }
 
     fn zpk(k: f64, zeros: &[f64], poles: &[f64]) -> Lti {
         let c = |v: &[f64]| v.iter().map(|&x| Complex64::new(x, 0.0)).collect();

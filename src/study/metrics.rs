@@ -4,7 +4,7 @@
 //! - a coarser grid than `analyze`'s (40 points per decade instead of 200) made dense only
 //!   around the arm nulls where the loop can still cross unity (`2 |G| >= 0.1`; above that
 //!   `|L| < 0.1` and no crossing or enhancement can happen), crossings and extrema refined
-//!   by the same root finders ([`margins_on_grid`]);
+//!   by the same root finders ([`crate::response::margins::margins_on_grid`]);
 //! - the same Nyquist walk as `analyze`; the growing-pole search only for an unstable loop;
 //! - Doppler pulling by Parseval on the shipped day as `analyze` computes it
 //!   ([`crate::response::pulling_from_series_detrended`]), but with the day's periodogram
@@ -20,8 +20,9 @@
 use crate::design::Design;
 use crate::link::DopplerSeries;
 use crate::response::grid::logspace;
-use crate::response::margins::margins_on_grid;
-use crate::response::{db, growing_poles, nyquist, Loop, MarginSettings};
+use crate::response::margins::{grid_values, margins_on_values};
+use crate::response::nyquist::nyquist_on_values;
+use crate::response::{db, growing_poles, Loop, MarginSettings};
 use crate::system::System;
 use crate::Result;
 use num_complex::Complex64;
@@ -242,7 +243,9 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
         slope_at: Vec::new(),
         ..MarginSettings::default()
     };
-    let m = margins_on_grid(&lp, &ms, &grid, &nulls);
+    // The grid's values of L serve both the margins and the Nyquist walk below.
+    let ls = grid_values(&lp, &grid);
+    let m = margins_on_values(&lp, &ms, &grid, &nulls, &ls);
     let mut out = Metrics::failed(Status::Ok, "");
     out.lower_ugf_hz = m.lower_ugf.map(|c| c.f);
     out.lower_pm_deg = m.lower_ugf.map(|c| c.phase_margin_deg);
@@ -257,7 +260,7 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
     out.min_suppression_db = Some(sdb);
     out.min_suppression_hz = Some(fs);
     out.pulling_hz = s.pulling.as_ref().map(|p| p.pulling(&lp));
-    match nyquist(&lp, &grid) {
+    match nyquist_on_values(&lp, &grid, &ls) {
         Ok(v) => {
             out.stable = Some(v.stable);
             if !v.stable {

@@ -265,11 +265,10 @@ fn json_on_stdout_equals_the_summary_file() {
     assert_eq!(asd["traces"][0]["samples"], 2048);
     let dop = parse(&ok_in(d, &["doppler", "--json", "--out", "dop"]));
     assert_eq!(dop, json_file(&d.join("dop/summary.json")));
-    let rep = parse(&ok_in(
-        d,
-        &["reproduce", "--quick", "--json", "--out", "rep"],
-    ));
-    assert_eq!(rep, json_file(&d.join("rep/summary.json")));
+    // `reproduce --quick --json`, shared with other tests (common/shared.rs).
+    let rep_run = crate::common::shared::reproduced();
+    let rep = parse(&rep_run.stdout);
+    assert_eq!(rep, json_file(&rep_run.dir.join("summary.json")));
 }
 
 /// A frequency as printed (`29.54 mHz`) in Hz.
@@ -352,9 +351,20 @@ fn analyze_brief_summary() {
         }
         let crossings = m["crossings"].as_array().unwrap().len();
         assert!(crossings > 2, "{design}: {crossings} crossings");
+        // The crossings, margins and budget do not depend on the Doppler (only the pulling
+        // estimates and the budget's Doppler term do, which are not checked here), so the
+        // verbose run skips it: a third of the CPU.
         let v = ok_in(
             d,
-            &["analyze", "--design", design, "--verbose", "--out", "v"],
+            &[
+                "analyze",
+                "--design",
+                design,
+                "--verbose",
+                "--no-doppler",
+                "--out",
+                "v",
+            ],
         );
         let listed = v
             .lines()

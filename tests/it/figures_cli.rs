@@ -74,10 +74,9 @@ fn manifests(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn reproduce_figures_pass_the_check_and_econ_runs_hold_only_their_channels() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("report");
-    strict(&["reproduce", "--quick"], &out);
-    let s = svgs(&out);
+    // `reproduce --quick`, strict, shared with other tests (common/shared.rs).
+    let out = &crate::common::shared::reproduced().dir;
+    let s = svgs(out);
     for want in ["bode", "nyquist", "doppler", "pulling", "asd", "table2"] {
         assert!(s.iter().any(|x| x == want), "{want} missing from {s:?}");
     }

@@ -6,7 +6,6 @@ use armlock::response::analysis::{delayed_loop, econ_loop};
 use armlock::response::margins::{stability_margins, MarginSettings};
 use armlock::response::{arm_nulls, growing_poles};
 use serde_json::Value;
-use std::process::Command;
 
 fn num(v: &Value, path: &[&str]) -> f64 {
     let mut x = v;
@@ -19,18 +18,8 @@ fn num(v: &Value, path: &[&str]) -> f64 {
 
 #[test]
 fn quick_reproduction_is_complete_and_consistent() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
-    let st = Command::new(env!("CARGO_BIN_EXE_armlock"))
-        .args(["reproduce", "--quick", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    // The shared run (common/shared.rs), which must have succeeded.
+    let out = &crate::common::shared::reproduced().dir;
 
     // The page: self-contained, every figure with axes and legends, the claims table.
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();

@@ -78,6 +78,17 @@ pub fn analyzed(design: &str) -> &'static Study {
     })
 }
 
+/// What `armlock reproduce --quick --json` wrote (the GRACE-FO reproduction: its page,
+/// figures, runs and `summary.json`, the JSON on stdout), run once per test binary with
+/// [`STRICT_ENV`] set. Three tests read it (the page and its consistency, the figure check
+/// and the runs' channels, stdout against `summary.json`), which ran it three times (each
+/// run is ~4 s of CPU). `--json` changes only stdout and the strict check only turns a
+/// figure failing the check into an error, so every file is what a plain run writes.
+pub fn reproduced() -> &'static Study {
+    static CELL: OnceLock<Study> = OnceLock::new();
+    CELL.get_or_init(|| strict_run("reproduce-quick-", &["reproduce", "--quick", "--json"]))
+}
+
 /// [`Study`]'s fields parsed: the `summary.json` in its directory.
 pub fn summary(run: &Study) -> serde_json::Value {
     let p = run.dir.join("summary.json");
