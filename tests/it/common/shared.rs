@@ -80,9 +80,9 @@ pub fn analyzed(design: &str) -> &'static Study {
 
 /// What `armlock reproduce --quick --json` wrote (the GRACE-FO reproduction: its page,
 /// figures, runs and `summary.json`, the JSON on stdout), run once per test binary with
-/// [`STRICT_ENV`] set. Three tests read it (the page and its consistency, the figure check
-/// and the runs' channels, stdout against `summary.json`), which ran it three times (each
-/// run is ~4 s of CPU). `--json` changes only stdout and the strict check only turns a
+/// [`STRICT_ENV`] set. Four tests read it (the page and its consistency, the figure check
+/// and the runs' channels, every page figure's check, stdout against `summary.json`), which
+/// ran it four times (each run is ~4 s of CPU). `--json` changes only stdout and the strict check only turns a
 /// figure failing the check into an error, so every file is what a plain run writes.
 pub fn reproduced() -> &'static Study {
     static CELL: OnceLock<Study> = OnceLock::new();
