@@ -174,6 +174,8 @@ const OTHER_TOOLS: &[&str] = &[
     "--test-threads",
     "--report-time",
     "--tests",
+    "--no-run",
+    "--timings",
     // divan's (`cargo bench ... -- --sample-count N`)
     "--sample-count",
 ];
