@@ -1,6 +1,6 @@
 //! A [`super::DigitalFilter`]'s tree flattened into a list of leaf steps over registers: the
-//! per-sample walk without recursion, slice splitting or per-node dispatch beyond one `match`
-//! per leaf (the LISA controller's walk cost ~150 instructions per sample of bookkeeping).
+//! per-sample walk without recursion or slice splitting, one `match` per leaf, at any depth
+//! (the two-arm loop, which inlines it: 943 -> 917 instructions per sample).
 //!
 //! Register 0 holds the input, register 1 the output. A series of nodes passes its value
 //! through fresh registers; a parallel node sums its children's outputs into one register,
@@ -38,6 +38,8 @@ enum Leaf {
     },
     /// The input register's value itself (a sum passed on, an empty series).
     Copy,
+    /// `0.0` (an empty sum, as the walk's).
+    Zero,
 }
 
 #[derive(Debug, Clone)]
@@ -137,8 +139,7 @@ impl Plan {
                     off += n;
                 }
                 if v.is_empty() {
-                    // (the walk's empty sum is 0.0)
-                    self.op(Leaf::Gain(0.0), Mode::Set, src, sum, x, 0);
+                    self.op(Leaf::Zero, Mode::Set, src, sum, x, 0);
                 }
                 if sum != dst {
                     self.op(Leaf::Copy, mode, sum, dst, x, 0);
@@ -161,6 +162,7 @@ impl Plan {
                 Leaf::Bank { d_sum, k, e } => bank_step(*d_sum, k, e, x, v),
                 Leaf::Cascade { g, secs } => cascade_step(*g, secs, x, v),
                 Leaf::Copy => v,
+                Leaf::Zero => 0.0,
             };
             let d = &mut r[op.dst];
             *d = match op.mode {
