@@ -1,5 +1,6 @@
 //! Discrete systems built from [`Lti`] trees: series cascades of sections and parallel banks
-//! (the tree in `tree.rs`, its arithmetic in `kernels.rs`).
+//! (the tree in `tree.rs`, flattened for the per-sample step in `plan.rs`, its arithmetic in
+//! `kernels.rs`).
 
 use super::kernels::{cascade_step, dot};
 use super::plan::Plan;

@@ -52,33 +52,27 @@ impl FirstOrderChain {
 
     #[inline(always)]
     pub(super) fn step(&self, x: &mut [f64], u: f64) -> f64 {
-        chain_step(self.g, &self.k, &self.e, x, u)
+        // Unrolled for the lengths designs use (one dispatch per chain, no per-section
+        // bounds checks), the general loop otherwise: the same arithmetic either way.
+        macro_rules! fixed {
+            ($($n:literal)*) => {
+                match self.k.len() {
+                    $($n => {
+                        if let (Ok(k), Ok(e), Ok(x)) = (
+                            <&[f64; $n]>::try_from(&self.k[..]),
+                            <&[f64; $n]>::try_from(&self.e[..]),
+                            <&mut [f64; $n]>::try_from(&mut x[..]),
+                        ) {
+                            return chain(self.g, k, e, x, u);
+                        }
+                    })*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12);
+        chain_any(self.g, &self.k, &self.e, x, u)
     }
-}
-
-/// One sample of the chain `g`, `k`, `e` (equal lengths) on state `x`: unrolled for the
-/// lengths designs use (one dispatch per chain, no per-section bounds checks), the general
-/// loop otherwise; the same arithmetic either way.
-#[inline(always)]
-pub(super) fn chain_step(g: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64) -> f64 {
-    macro_rules! fixed {
-        ($($n:literal)*) => {
-            match k.len() {
-                $($n => {
-                    if let (Ok(k), Ok(e), Ok(x)) = (
-                        <&[f64; $n]>::try_from(k),
-                        <&[f64; $n]>::try_from(e),
-                        <&mut [f64; $n]>::try_from(&mut x[..]),
-                    ) {
-                        return chain(g, k, e, x, u);
-                    }
-                })*
-                _ => {}
-            }
-        };
-    }
-    fixed!(1 2 3 4 5 6 7 8 9 10 11 12);
-    chain_any(g, k, e, x, u)
 }
 
 /// `y = g u`, then per section `out = y + x`, `x' = (x + k y) - e x`, `y = out`, for a

@@ -1,6 +1,6 @@
 //! A [`super::DigitalFilter`]'s tree flattened into a list of leaf steps over registers: the
 //! per-sample walk without recursion or slice splitting, one `match` per leaf, at any depth
-//! (the two-arm loop, which inlines it: 943 -> 917 instructions per sample).
+//! (the two-arm loop, which inlines it: 943 -> 919 instructions per sample).
 //!
 //! Register 0 holds the input, register 1 the output. A series of nodes passes its value
 //! through fresh registers; a parallel node sums its children's outputs into one register,
