@@ -273,13 +273,24 @@ mod tests {
     /// The plan gives the tree walk's bits, portable and (where the CPU has it) AVX2.
     #[test]
     fn the_plan_is_the_tree_walk_bit_for_bit() {
-        for lti in trees() {
+        for (i, lti) in trees().into_iter().enumerate() {
             let node = build(&lti, 1e5, Method::Bilinear, "test", 0).unwrap();
             assert!(
                 matches!(node, Node::Series(_) | Node::Parallel(_)),
                 "{node:?}"
             );
             let plan = Plan::of(&node);
+            // (what the trees exercise: the LISA shape a sum in place; the deeper one a
+            // biquad cascade and a sum through a temporary, copied into its parent's sum)
+            let has = |f: fn(&Leaf) -> bool| plan.ops.iter().any(|o| f(&o.leaf));
+            assert!(
+                has(|l| matches!(l, Leaf::Chain(_))) && has(|l| matches!(l, Leaf::Bank { .. }))
+            );
+            if i == 1 {
+                assert!(
+                    has(|l| matches!(l, Leaf::Cascade { .. })) && has(|l| matches!(l, Leaf::Copy))
+                );
+            }
             let n = node.state_len();
             let (mut xa, mut xb, mut xc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             let (mut ra, mut rc) = (vec![0.0; plan.registers()], vec![0.0; plan.registers()]);

@@ -75,8 +75,8 @@ pub trait SimModel<const N: usize> {
     /// per arm) says `false`, and [`drive`] then passes 0 without evaluating it.
     const SINGLE_ARM_DOPPLER: bool = true;
     /// Whether [`Simulation::run`] drives this model with its loop compiled for AVX2 (when
-    /// the CPU has it; same bits either way). The two-arm model says `true` (7 % fewer
-    /// instructions per sample); the GRACE-FO models keep the portable loop, which an earlier
+    /// the CPU has it; same bits either way). The two-arm model says `true` (~6 % fewer
+    /// instructions per sample: 1085 -> 1018); the GRACE-FO models keep the portable loop, which an earlier
     /// AVX2 trial found ~5 % faster for them (docs/performance.md).
     const AVX2_LOOP: bool = false;
     /// A fresh state for noise seed `seed`.
@@ -370,7 +370,7 @@ fn drive_as_asked<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
 /// [`drive`] compiled for AVX2: everything it inlines (the model's step, the arm reads, the
 /// noise draws, root chains) gets three-operand and four-lane instructions. No FMA is enabled
 /// and Rust never contracts `a * b + c`, so the bits are [`drive`]'s (the two-arm run.npz hash
-/// is unchanged); ~7 % fewer instructions per two-arm sample.
+/// is unchanged); ~6 % fewer instructions per two-arm sample (1085 -> 1018).
 ///
 /// # Safety
 /// Only on a CPU with AVX2.
