@@ -147,7 +147,7 @@ impl DigitalFilter {
     pub fn state(&self) -> DigitalFilterState {
         DigitalFilterState {
             x: vec![0.0; self.len],
-            r: vec![0.0; self.plan.registers()],
+            r: self.plan.new_registers(),
         }
     }
 

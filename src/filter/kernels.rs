@@ -80,7 +80,13 @@ impl FirstOrderChain {
 /// lanes wide counted fewer instructions but ran the hifi model 7-43 % slower (paired bench:
 /// the inputs go through a stack array), so the sections run one after the other.
 #[inline(always)]
-fn chain<const N: usize>(g: f64, k: &[f64; N], e: &[f64; N], x: &mut [f64; N], u: f64) -> f64 {
+pub(super) fn chain<const N: usize>(
+    g: f64,
+    k: &[f64; N],
+    e: &[f64; N],
+    x: &mut [f64; N],
+    u: f64,
+) -> f64 {
     chain_any(g, k, e, x, u)
 }
 

@@ -245,6 +245,48 @@ impl LagrangeDelay {
         self.dot(&tap.w, tap.int)
     }
 
+    /// How many of the next samples' reads at `tap` are fixed by the points already in the
+    /// line (a read needs none newer than the last push): how far [`Self::read_tap_ahead`]
+    /// can fill. `0` when a read needs the sample pushed just before it.
+    pub fn ahead(&self, tap: &Tap) -> usize {
+        (tap.int + self.lagrange.half()).saturating_sub(self.lagrange.order() + 1)
+    }
+
+    /// `out[m]` = what [`Self::read_tap`] will return after `m + 1` more pushes, for the
+    /// first `min(out.len(), self.ahead(tap))` entries (the rest are left alone): the arm
+    /// reads of the next samples, bit for bit, eight at a time four lanes wide (the same
+    /// products summed in the same order as the one-read dot product).
+    pub fn read_tap_ahead(&self, tap: &Tap, out: &mut [f64]) {
+        let len = out.len().min(self.ahead(tap));
+        let (h, n) = (self.lagrange.half(), self.lagrange.order() + 1);
+        // After m + 1 pushes the newest sample is `head + m`, the window's first point
+        // `head + m - (int + h - 1)`. Consecutive windows overlap, and those starting near
+        // the ring's end run on into the mirrored guard (a group of 8 reaches 7 + 31 points
+        // past its first start, inside the guard of MAX_POINTS).
+        let first0 = self.head.wrapping_sub(tap.int + h - 1);
+        let mut m = 0;
+        #[cfg(target_arch = "x86_64")]
+        if self.avx && n == 32 {
+            if let Ok(w32) = <&[f64; 32]>::try_from(&tap.w[..32]) {
+                while m + 8 <= len {
+                    let s = first0.wrapping_add(m) & self.mask;
+                    let (x, o) = (&self.buf[s..s + 39], &mut out[m..m + 8]);
+                    if let (Ok(x), Ok(o)) =
+                        (<&[f64; 39]>::try_from(x), <&mut [f64; 8]>::try_from(o))
+                    {
+                        // SAFETY: only when the CPU reports AVX.
+                        unsafe { ahead8_avx(w32, x, o) };
+                    }
+                    m += 8;
+                }
+            }
+        }
+        for (k, o) in out[m..len].iter_mut().enumerate() {
+            let s = first0.wrapping_add(m + k) & self.mask;
+            *o = window_dot(&tap.w[..n], &self.buf[s..s + n]);
+        }
+    }
+
     /// The value at the delay set by [`Self::set_delay`].
     #[inline]
     pub fn read_cached(&self) -> f64 {
@@ -271,6 +313,48 @@ impl LagrangeDelay {
             return dot4(w32, x32);
         }
         dot(&w[..n], x)
+    }
+}
+
+/// One window's weighted sum as the read's portable path computes it.
+fn window_dot(w: &[f64], x: &[f64]) -> f64 {
+    if let (Ok(w32), Ok(x32)) = (<&[f64; 32]>::try_from(w), <&[f64; 32]>::try_from(x)) {
+        return dot4(w32, x32);
+    }
+    dot(w, x)
+}
+
+/// Eight consecutive reads (windows starting at `x[0..8]`), each [`dot4_avx`] bit for bit:
+/// lane `l` of accumulator `j` sums `w[4c + j] x[l + 4c + j]` over `c = 0..8` in order, as
+/// lane `j` of the one-read product does, and the four are combined `(s0 + s2) + (s1 + s3)`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn ahead8_avx(w: &[f64; 32], x: &[f64; 39], out: &mut [f64; 8]) {
+    use std::arch::x86_64::*;
+    let xp = x.as_ptr();
+    let z = _mm256_setzero_pd();
+    let (mut lo, mut hi) = ([z; 4], [z; 4]);
+    for c in 0..8 {
+        for j in 0..4 {
+            let k = 4 * c + j;
+            let wv = _mm256_set1_pd(w[k]);
+            // SAFETY: k + 4 + 4 <= 39, the length of `x`.
+            let (a, b) = unsafe { (_mm256_loadu_pd(xp.add(k)), _mm256_loadu_pd(xp.add(k + 4))) };
+            lo[j] = _mm256_add_pd(lo[j], _mm256_mul_pd(wv, a));
+            hi[j] = _mm256_add_pd(hi[j], _mm256_mul_pd(wv, b));
+        }
+    }
+    let comb = |a: [__m256d; 4]| {
+        _mm256_add_pd(
+            _mm256_add_pd(_mm256_add_pd(a[0], a[2]), _mm256_add_pd(a[1], a[3])),
+            z,
+        )
+    };
+    let op = out.as_mut_ptr();
+    // SAFETY: `out` holds eight f64.
+    unsafe {
+        _mm256_storeu_pd(op, comb(lo));
+        _mm256_storeu_pd(op.add(4), comb(hi));
     }
 }
 
@@ -391,6 +475,43 @@ mod tests {
             // SAFETY: AVX was detected above.
             let v = unsafe { dot4_avx(&w, &x) };
             assert_eq!(v.to_bits(), dot4(&w, &x).to_bits());
+        }
+    }
+
+    /// Reads filled ahead are the reads made after each push, bit for bit: orders 31 (the
+    /// AVX groups of eight and the portable tail) and 7, windows across the ring's end, and a
+    /// request longer than the line allows (only `ahead` entries are written).
+    #[test]
+    fn reads_ahead_equal_reads_after_each_push_bit_for_bit() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((seed % 9) as i32)
+        };
+        for (order, delay) in [(31, 57.37), (31, 40.0), (7, 23.5), (31, 16.0)] {
+            let mut line = LagrangeDelay::new(Lagrange::new(order).unwrap(), delay + 1.0).unwrap();
+            let tap = line.tap(delay);
+            let cap = line.capacity();
+            // (the 16-sample delay of order 31 needs the newest sample: nothing ahead)
+            assert_eq!(
+                line.ahead(&tap),
+                (tap.int + order.div_ceil(2)).saturating_sub(order + 1)
+            );
+            for _ in 0..3 * cap + 5 {
+                let ahead = line.ahead(&tap);
+                let mut out = vec![f64::NAN; ahead + 3];
+                line.read_tap_ahead(&tap, &mut out);
+                assert!(out[ahead..].iter().all(|x| x.is_nan()), "wrote past ahead");
+                let mut probe = line.clone();
+                for (m, want) in out[..ahead].iter().enumerate() {
+                    probe.push(next());
+                    let got = probe.read_tap(&tap);
+                    assert_eq!(got.to_bits(), want.to_bits(), "order {order}, m {m}");
+                }
+                line.push(next());
+            }
         }
     }
 

@@ -6,8 +6,14 @@
 //! through fresh registers; a parallel node sums its children's outputs into one register,
 //! starting from `0.0 + first` exactly as the tree walk's `y = 0.0; y += ...` does, so the
 //! plan's output is the walk's bit for bit.
+//!
+//! Every step writes `r[dst] = r[base] + y`, without a branch on how: a series stage adds to
+//! register 2, which holds `-0.0` (`-0.0 + y` is `y` for every `y`, signed zeros included),
+//! a parallel node's first child to register 3 (`+0.0`), a later child to `dst` itself.
+//! Chains of up to 12 sections carry their coefficients inline at their length, so one
+//! `match` reaches the unrolled code (no second dispatch on the length, no pointer chase).
 
-use super::kernels::{bank_step, cascade_step, FirstOrderChain};
+use super::kernels::{bank_step, cascade_step, chain, FirstOrderChain};
 use super::section::Section;
 use super::tree::Node;
 
@@ -22,30 +28,138 @@ enum Mode {
     Add,
 }
 
-/// What one step computes from its input register (the tree's leaves, moved here).
+/// Register holding `-0.0`: the base of a series stage's write.
+const NEG_ZERO: usize = 2;
+/// Register holding `+0.0`: the base of a parallel node's first child.
+const POS_ZERO: usize = 3;
+
+/// A chain of `N` first-order sections with its coefficients inline.
 #[derive(Debug, Clone)]
-enum Leaf {
-    Gain(f64),
-    Chain(FirstOrderChain),
-    Bank {
-        d_sum: f64,
-        k: Vec<f64>,
-        e: Vec<f64>,
-    },
-    Cascade {
-        g: f64,
-        secs: Vec<Section>,
-    },
-    /// The input register's value itself (a sum passed on, an empty series).
-    Copy,
-    /// `0.0` (an empty sum, as the walk's).
-    Zero,
+struct Fixed<const N: usize> {
+    g: f64,
+    k: [f64; N],
+    e: [f64; N],
 }
+
+impl<const N: usize> Fixed<N> {
+    fn of(c: &FirstOrderChain) -> Option<Self> {
+        (c.len() == N).then(|| Fixed {
+            g: c.g,
+            k: std::array::from_fn(|i| c.coefficients(i)[0]),
+            e: std::array::from_fn(|i| c.coefficients(i)[1]),
+        })
+    }
+}
+
+/// Declares the inline chain variants and the conversion into them.
+macro_rules! fixed_chains {
+    ($($v:ident $n:literal)*) => {
+        /// What one step computes from its input register (the tree's leaves, moved here).
+        #[derive(Debug, Clone)]
+        enum Leaf {
+            Gain(f64),
+            $($v(Fixed<$n>),)*
+            Chain(FirstOrderChain),
+            Bank {
+                d_sum: f64,
+                k: Vec<f64>,
+                e: Vec<f64>,
+            },
+            Cascade {
+                g: f64,
+                secs: Vec<Section>,
+            },
+            /// The input register's value itself (a sum passed on, an empty series).
+            Copy,
+            /// `0.0` (an empty sum, as the walk's).
+            Zero,
+        }
+
+        impl Leaf {
+            /// A chain as the inline variant of its length, if there is one.
+            fn chain(c: &FirstOrderChain) -> Leaf {
+                $(if let Some(f) = Fixed::<$n>::of(c) {
+                    return Leaf::$v(f);
+                })*
+                Leaf::Chain(c.clone())
+            }
+
+            /// Is it a chain (inline or not)?
+            #[cfg(test)]
+            fn is_chain(&self) -> bool {
+                matches!(self, Leaf::Chain(_) $(| Leaf::$v(_))*)
+            }
+        }
+
+        impl Plan {
+            /// One sample: `x` the state variables, `r` the registers ([`Plan::registers`]
+            /// long, made by [`Plan::new_registers`]). Inlined, so a caller compiled for
+            /// AVX2 (the two-arm loop) runs it four lanes wide.
+            #[inline(always)]
+            pub(super) fn run(&self, x: &mut [f64], r: &mut [f64], u: f64) -> f64 {
+                // The one bounds check per sample: every op indexes inside these (`of`).
+                let (x, r) = (&mut x[..self.xlen], &mut r[..self.regs]);
+                r[0] = u;
+                // The value just written and where, and the previous step's input: a step
+                // reading either (the next stage of a series, the next child of a sum, a
+                // sibling on the same input) takes it from here, off memory, so the loop's
+                // feedback path does not wait on a store and its reload. The branches repeat
+                // every sample and are predicted.
+                let (mut last, mut last_dst) = (u, 0);
+                let (mut last_v, mut last_src) = (u, 0);
+                for op in &self.ops {
+                    // SAFETY: `Plan::of` checked src, dst, base < regs and
+                    // at + len <= xlen (len the leaf's own), and `r`, `x` were cut to those.
+                    unsafe {
+                        let v = if op.src == last_dst {
+                            last
+                        } else if op.src == last_src {
+                            last_v
+                        } else {
+                            *r.get_unchecked(op.src)
+                        };
+                        (last_v, last_src) = (v, op.src);
+                        let xs = x.get_unchecked_mut(op.at..op.at + op.len);
+                        let y = match &op.leaf {
+                            Leaf::Gain(g) => g * v,
+                            $(Leaf::$v(c) => {
+                                let xs = <&mut [f64; $n]>::try_from(xs)
+                                    .expect("a chain's state is as long as the chain");
+                                chain(c.g, &c.k, &c.e, xs, v)
+                            })*
+                            Leaf::Chain(c) => c.step(xs, v),
+                            Leaf::Bank { d_sum, k, e } => bank_step(*d_sum, k, e, xs, v),
+                            Leaf::Cascade { g, secs } => cascade_step(*g, secs, xs, v),
+                            Leaf::Copy => v,
+                            Leaf::Zero => 0.0,
+                        };
+                        let base = if op.base == last_dst {
+                            last
+                        } else {
+                            *r.get_unchecked(op.base)
+                        };
+                        last = base + y;
+                        last_dst = op.dst;
+                        *r.get_unchecked_mut(op.dst) = last;
+                    }
+                }
+                if last_dst == 1 {
+                    last
+                } else {
+                    r[1]
+                }
+            }
+        }
+    };
+}
+
+fixed_chains!(C1 1 C2 2 C3 3 C4 4 C5 5 C6 6 C7 7 C8 8 C9 9 C10 10 C11 11 C12 12);
 
 #[derive(Debug, Clone)]
 struct Op {
     leaf: Leaf,
-    mode: Mode,
+    /// `r[dst] = r[base] + y` (see the module doc).
+    base: usize,
     src: usize,
     dst: usize,
     /// The leaf's state variables: `x[at..at + len]`.
@@ -58,6 +172,8 @@ struct Op {
 pub(super) struct Plan {
     ops: Vec<Op>,
     regs: usize,
+    /// State variables of the whole tree.
+    xlen: usize,
 }
 
 impl Plan {
@@ -65,15 +181,33 @@ impl Plan {
     pub(super) fn of(root: &Node) -> Plan {
         let mut p = Plan {
             ops: Vec::new(),
-            regs: 2,
+            regs: 4,
+            xlen: root.state_len(),
         };
         p.emit(root, 0, 1, Mode::Set, 0);
+        // What `run`'s unchecked indexing relies on, checked once here.
+        let ok = |o: &Op| {
+            o.src.max(o.dst).max(o.base) < p.regs
+                && o.at.checked_add(o.len).is_some_and(|e| e <= p.xlen)
+                && match &o.leaf {
+                    Leaf::Chain(c) => c.len() == o.len,
+                    Leaf::Bank { k, e, .. } => k.len() == o.len && e.len() == o.len,
+                    _ => true,
+                }
+        };
+        assert!(
+            p.ops.iter().all(ok),
+            "a plan indexes inside its registers and state"
+        );
         p
     }
 
-    /// Registers a state needs (input, output and the temporaries).
-    pub(super) fn registers(&self) -> usize {
-        self.regs
+    /// A state's registers (input, output, the two signed zeros and the temporaries): zeros,
+    /// but for the `-0.0` of [`NEG_ZERO`].
+    pub(super) fn new_registers(&self) -> Vec<f64> {
+        let mut r = vec![0.0; self.regs];
+        r[NEG_ZERO] = -0.0;
+        r
     }
 
     fn reg(&mut self) -> usize {
@@ -82,9 +216,14 @@ impl Plan {
     }
 
     fn op(&mut self, leaf: Leaf, mode: Mode, src: usize, dst: usize, at: usize, len: usize) {
+        let base = match mode {
+            Mode::Set => NEG_ZERO,
+            Mode::First => POS_ZERO,
+            Mode::Add => dst,
+        };
         self.ops.push(Op {
             leaf,
-            mode,
+            base,
             src,
             dst,
             at,
@@ -97,7 +236,7 @@ impl Plan {
         let len = node.state_len();
         match node {
             Node::Gain(g) => self.op(Leaf::Gain(*g), mode, src, dst, x, 0),
-            Node::Chain(c) => self.op(Leaf::Chain(c.clone()), mode, src, dst, x, len),
+            Node::Chain(c) => self.op(Leaf::chain(c), mode, src, dst, x, len),
             Node::Bank { d_sum, k, e } => {
                 let leaf = Leaf::Bank {
                     d_sum: *d_sum,
@@ -146,32 +285,6 @@ impl Plan {
                 }
             }
         }
-    }
-
-    /// One sample: `x` the state variables, `r` the registers ([`Plan::registers`] long).
-    /// Inlined, so a caller compiled for AVX2 (the two-arm loop) runs it four lanes wide.
-    #[inline(always)]
-    pub(super) fn run(&self, x: &mut [f64], r: &mut [f64], u: f64) -> f64 {
-        r[0] = u;
-        for op in &self.ops {
-            let v = r[op.src];
-            let x = &mut x[op.at..op.at + op.len];
-            let y = match &op.leaf {
-                Leaf::Gain(g) => g * v,
-                Leaf::Chain(c) => c.step(x, v),
-                Leaf::Bank { d_sum, k, e } => bank_step(*d_sum, k, e, x, v),
-                Leaf::Cascade { g, secs } => cascade_step(*g, secs, x, v),
-                Leaf::Copy => v,
-                Leaf::Zero => 0.0,
-            };
-            let d = &mut r[op.dst];
-            *d = match op.mode {
-                Mode::Set => y,
-                Mode::First => 0.0 + y,
-                Mode::Add => *d + y,
-            };
-        }
-        r[1]
     }
 
     /// [`Plan::run`] out of line (one copy for the crate).
@@ -283,9 +396,7 @@ mod tests {
             // (what the trees exercise: the LISA shape a sum in place; the deeper one a
             // biquad cascade and a sum through a temporary, copied into its parent's sum)
             let has = |f: fn(&Leaf) -> bool| plan.ops.iter().any(|o| f(&o.leaf));
-            assert!(
-                has(|l| matches!(l, Leaf::Chain(_))) && has(|l| matches!(l, Leaf::Bank { .. }))
-            );
+            assert!(has(Leaf::is_chain) && has(|l| matches!(l, Leaf::Bank { .. })));
             if i == 1 {
                 assert!(
                     has(|l| matches!(l, Leaf::Cascade { .. })) && has(|l| matches!(l, Leaf::Copy))
@@ -293,7 +404,7 @@ mod tests {
             }
             let n = node.state_len();
             let (mut xa, mut xb, mut xc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            let (mut ra, mut rc) = (vec![0.0; plan.registers()], vec![0.0; plan.registers()]);
+            let (mut ra, mut rc) = (plan.new_registers(), plan.new_registers());
             #[cfg(target_arch = "x86_64")]
             let avx2 = std::arch::is_x86_feature_detected!("avx2");
             for i in 0..5000 {

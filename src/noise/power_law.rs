@@ -160,6 +160,57 @@ impl PowerLawNoise {
         }
     }
 
+    /// The next `out.len()` samples, bit for bit those of as many [`Self::sample`] calls:
+    /// the draws first, then the integration or differencing, its case chosen once.
+    pub fn fill(&self, st: &mut PowerLawNoiseState, out: &mut [f64]) {
+        for x in out.iter_mut() {
+            *x = gaussian(&mut st.rng);
+        }
+        self.shape(&mut st.s1, &mut st.s2, out);
+    }
+
+    /// Turns standard normals `w` in place into samples: `sigma w`, then the running sums
+    /// or differences with memory `s1`, `s2` (as [`Self::sample`] does one at a time).
+    #[inline]
+    pub fn shape(&self, s1: &mut f64, s2: &mut f64, w: &mut [f64]) {
+        let sigma = self.sigma;
+        match self.exponent {
+            -2 => {
+                for x in w {
+                    *s1 += sigma * *x;
+                    *s2 += *s1;
+                    *x = *s2;
+                }
+            }
+            -1 => {
+                for x in w {
+                    *s1 += sigma * *x;
+                    *x = *s1;
+                }
+            }
+            1 => {
+                for x in w {
+                    let v = sigma * *x;
+                    *x = v - *s1;
+                    *s1 = v;
+                }
+            }
+            2 => {
+                for x in w {
+                    let v = sigma * *x;
+                    *x = v - 2.0 * *s1 + *s2;
+                    *s2 = *s1;
+                    *s1 = v;
+                }
+            }
+            _ => {
+                for x in w {
+                    *x *= sigma;
+                }
+            }
+        }
+    }
+
     /// The specified ASD `asd_at_1hz * f^exponent` at `f` Hz.
     pub fn asd_hz(&self, f: f64) -> f64 {
         self.asd_at_1hz * f.powi(self.exponent)

@@ -27,7 +27,6 @@
 
 use super::config::{stream, SimConfig};
 use super::discrete_loop::{DiscreteLoop, Paths};
-use super::hifi::draw;
 use super::sink::{ChannelSet, Frame, NCHAN};
 pub use super::two_arm_input::{
     arm_doppler, read_csv, ArmDopplerInput, TwoArmSpec, MAX_ROUND_TRIP_SAMPLES,
@@ -159,6 +158,29 @@ pub struct TwoArmState {
     laser: NoiseState,
     /// Each arm's sensing noise (master minus far phasemeter).
     shot: [NoiseState; 2],
+    /// The inputs of the next samples, made a block at a time.
+    ahead: Box<Ahead>,
+}
+
+/// How many samples' inputs [`Ahead`] holds (a power of two; 7 arrays of it stay in L1).
+const AHEAD: usize = 128;
+
+/// Everything a sample takes that the loop does not change, made [`AHEAD`] samples at a
+/// time (the noises and Doppler in their own order, the arm reads eight at a time four lanes
+/// wide: [`LagrangeDelay::read_tap_ahead`]), so the per-sample loop is the feedback path
+/// alone. The draws come from each source's own stream in the same order, and the reads
+/// are the same sums, so a run is bit for bit the per-sample one.
+struct Ahead {
+    /// Next entry, and how many are filled.
+    at: usize,
+    len: usize,
+    /// How far ahead the arm reads can be made (`0`: the shortest arm needs the sample
+    /// just pushed, and is read after the push).
+    reads_ahead: usize,
+    laser: [f64; AHEAD],
+    shot: [[f64; AHEAD]; 2],
+    doppler: [[f64; AHEAD]; 2],
+    read: [[f64; AHEAD]; 2],
 }
 
 impl TwoArm {
@@ -280,6 +302,49 @@ impl TwoArm {
         self.delay_int as f64 + self.delay_frac
     }
 
+    /// Makes the next block of [`Ahead`] from sample `st.n - 1` on (called before that
+    /// sample's push, so the line holds everything the block's reads need).
+    #[inline(never)]
+    fn refill(&self, st: &mut TwoArmState) {
+        let n0 = st.n - 1;
+        let a = &mut *st.ahead;
+        let len = if a.reads_ahead > 0 {
+            AHEAD.min(a.reads_ahead)
+        } else {
+            AHEAD
+        };
+        let on = self.on;
+        let fill = |on: bool, src: &PowerLawNoise, s: &mut NoiseState, out: &mut [f64]| {
+            if on {
+                src.fill(s, out);
+            } else {
+                out.fill(0.0);
+            }
+        };
+        fill(
+            on.master_laser,
+            &self.laser,
+            &mut st.laser,
+            &mut a.laser[..len],
+        );
+        let sensing = on.master_shot || on.repeater_shot;
+        for (out, s) in a.shot.iter_mut().zip(&mut st.shot) {
+            fill(sensing, &self.arm_shot, s, &mut out[..len]);
+        }
+        for k in 0..len {
+            let [d13, d12] = self.doppler_at(n0 + k as u64);
+            a.doppler[0][k] = d13;
+            a.doppler[1][k] = d12;
+        }
+        if a.reads_ahead > 0 {
+            for (out, tap) in a.read.iter_mut().zip(&st.arm) {
+                st.line.read_tap_ahead(tap, &mut out[..len]);
+            }
+        }
+        a.at = 0;
+        a.len = len;
+    }
+
     #[inline(always)]
     fn doppler_at(&self, n: u64) -> [f64; 2] {
         let t = n as f64 / self.fs;
@@ -306,11 +371,13 @@ impl SimModel<NCHAN> for TwoArm {
         let line = LagrangeDelay::new(self.lagrange.clone(), d13.max(d12) + 1.0)
             .expect("round trips were validated to exceed the interpolator's half width");
         let rng = |k| stream_rng(seed, k);
+        let arm = [line.tap(d13), line.tap(d12)];
+        let reads_ahead = line.ahead(&arm[0]).min(line.ahead(&arm[1]));
         TwoArmState {
             g: self.g.state(),
             hp: self.hp.state(),
             hm: self.hm.state(),
-            arm: [line.tap(d13), line.tap(d12)],
+            arm,
             line,
             cmd: vec![0.0; self.cmd_mask + 1],
             n: 0,
@@ -320,6 +387,15 @@ impl SimModel<NCHAN> for TwoArm {
                 self.arm_shot.state(rng(stream::MASTER_SHOT)),
                 self.arm_shot.state(rng(arm_stream::SHOT_12)),
             ],
+            ahead: Box::new(Ahead {
+                at: 0,
+                len: 0,
+                reads_ahead,
+                laser: [0.0; AHEAD],
+                shot: [[0.0; AHEAD]; 2],
+                doppler: [[0.0; AHEAD]; 2],
+                read: [[0.0; AHEAD]; 2],
+            }),
         }
     }
 
@@ -333,14 +409,14 @@ impl SimModel<NCHAN> for TwoArm {
     fn tick<const CLOSED: bool>(&self, st: &mut TwoArmState, _d: f64, _hold: f64) -> Frame {
         let n = st.n;
         st.n += 1;
-        let [d13, d12] = self.doppler_at(n);
-        let on = self.on;
-        let nf = draw(on.master_laser, &self.laser, &mut st.laser);
-        let sensing = on.master_shot || on.repeater_shot;
-        let shot = [
-            draw(sensing, &self.arm_shot, &mut st.shot[0]),
-            draw(sensing, &self.arm_shot, &mut st.shot[1]),
-        ];
+        if st.ahead.at == st.ahead.len {
+            self.refill(st);
+        }
+        let a = &mut *st.ahead;
+        let i = a.at & (AHEAD - 1);
+        a.at += 1;
+        let (nf, d13, d12) = (a.laser[i], a.doppler[0][i], a.doppler[1][i]);
+        let shot = [a.shot[0][i], a.shot[1][i]];
         // c(n - D) from c[n - k] and c[n - k - 1] (k >= 1: both already computed).
         let m = self.cmd_mask;
         let ni = n as usize;
@@ -348,8 +424,13 @@ impl SimModel<NCHAN> for TwoArm {
         let c_k1 = st.cmd[ni.wrapping_sub(self.delay_int + 1) & m];
         let nu = nf + ((1.0 - self.delay_frac) * c_k + self.delay_frac * c_k1);
         st.line.push(nu);
-        let beat13 = nu - st.line.read_tap(&st.arm[0]) - d13 + shot[0];
-        let beat12 = nu - st.line.read_tap(&st.arm[1]) - d12 + shot[1];
+        let (r13, r12) = if a.reads_ahead > 0 {
+            (a.read[0][i], a.read[1][i])
+        } else {
+            (st.line.read_tap(&st.arm[0]), st.line.read_tap(&st.arm[1]))
+        };
+        let beat13 = nu - r13 - d13 + shot[0];
+        let beat12 = nu - r12 - d12 + shot[1];
         let (sensor, cmd) = if CLOSED {
             let h = match st.hold {
                 Some(h) => h,

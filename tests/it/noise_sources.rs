@@ -18,6 +18,24 @@ fn streams_are_jumps_of_one_splitmix_seeded_generator() {
     }
 }
 
+/// A block filled at once is the same samples as one call per sample, for every exponent
+/// and across block boundaries of uneven lengths.
+#[test]
+fn filled_blocks_are_the_samples_one_at_a_time_bit_for_bit() {
+    for e in -2..=2 {
+        let src = PowerLawNoise::new(3.0, e, 1e3).unwrap();
+        let (mut a, mut b) = (src.state(stream_rng(4, 1)), src.state(stream_rng(4, 1)));
+        let one: Vec<u64> = (0..1000).map(|_| src.sample(&mut a).to_bits()).collect();
+        let mut blocks = Vec::new();
+        for len in [1, 7, 128, 300, 64, 500] {
+            let mut out = vec![0.0; len];
+            src.fill(&mut b, &mut out);
+            blocks.extend(out.iter().map(|x| x.to_bits()));
+        }
+        assert_eq!(one, blocks[..1000], "exponent {e}");
+    }
+}
+
 #[test]
 fn same_seed_same_bits_different_stream_different_numbers() {
     let src = PowerLawNoise::new(40e3, -1, 100e3).unwrap();
