@@ -2,6 +2,7 @@
 //! the frequency-domain budget.
 //!
 //! - [`stream`]: independent random streams of one seed ([`stream_rng`], [`gaussian`]);
+//! - [`gauss4`]: standard normals four lanes at a time, AVX2 when present ([`Gauss4`]);
 //! - [`power_law`]: the power-law spec ([`PowerLaw`]) and its generator ([`PowerLawNoise`]);
 //! - one file per physical source ([`laser`], [`shot`]), each a type implementing
 //!   [`NoiseSource`]: its design key under `[noise]`, its default level, its ASD and the
@@ -27,12 +28,14 @@
 //! ```
 
 pub mod clock;
+pub mod gauss4;
 pub mod laser;
 pub mod motion;
 pub mod power_law;
 pub mod shot;
 pub mod stream;
 
+pub use gauss4::Gauss4;
 pub use power_law::{PowerLaw, PowerLawNoise, PowerLawNoiseState};
 pub use stream::{gaussian, stream_rng, Xoshiro256PlusPlus};
 
