@@ -83,6 +83,12 @@ impl Gauss4 {
         self
     }
 
+    /// Whether `fill` takes the AVX2 path (the CPU has AVX2 and [`Gauss4::scalar`] was not
+    /// called); either way the numbers are the same.
+    pub fn uses_avx2(&self) -> bool {
+        self.avx2
+    }
+
     /// Fills `out` with the next `out.len()` standard normals of the stream (any length; for
     /// lengths that are multiples of 4 from a fresh generator, `out[4i + j]` is lane `j`'s
     /// `i`-th normal).

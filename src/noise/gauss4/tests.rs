@@ -43,7 +43,9 @@ fn lanes_are_rand_xoshiro_seeded_from_u64() {
 }
 
 /// Each lane is `StandardNormal` over its own generator, bit for bit, on both paths: 1e5
-/// draws a lane reach the tail (~26 expected) and the wedges (~1 %) many times.
+/// draws a lane reach the tail (~26 expected) and the wedges (~1.5 %) many times. Both sides
+/// call std's `exp`/`ln` (rand_distr through num-traits, whose `std` feature this build
+/// enables); a libm-only rand_distr could differ in a tail value's last bits.
 #[test]
 fn lanes_are_rand_distr_standard_normal() {
     for scalar in [false, true] {
@@ -76,7 +78,7 @@ fn avx2_and_scalar_paths_give_the_same_bits() {
         return;
     }
     let (g, _) = seeded(99);
-    assert!(g.avx2);
+    assert!(g.uses_avx2() && !g.clone().scalar().uses_avx2());
     let (mut fast, mut slow) = (g.clone(), g.scalar());
     let (mut a, mut b) = ([0.0; 256], [0.0; 256]);
     for block in 0..4000 {
