@@ -36,7 +36,7 @@ pub mod shot;
 pub mod stream;
 
 pub use gauss4::Gauss4;
-pub use power_law::{PowerLaw, PowerLawNoise, PowerLawNoiseState};
+pub use power_law::{PowerLaw, PowerLawBlockState, PowerLawNoise, PowerLawNoiseState};
 pub use stream::{gaussian, stream_rng, Xoshiro256PlusPlus};
 
 /// The loop's magnitudes at one frequency, out of which a term's path to the locked master

@@ -18,6 +18,7 @@
 //! random walk starts at 0; differentiators start from a drawn history, so differenced noise is
 //! stationary from the first sample.
 
+use super::gauss4::Gauss4;
 use super::stream::{gaussian, Xoshiro256PlusPlus};
 use crate::error::{Error, Result};
 use std::f64::consts::PI;
@@ -79,6 +80,14 @@ pub struct PowerLawNoise {
 pub struct PowerLawNoiseState {
     /// The generator (public so a caller can inspect or reuse it).
     pub rng: Xoshiro256PlusPlus,
+    s1: f64,
+    s2: f64,
+}
+
+/// The state of a [`PowerLawNoise`] drawn in blocks ([`PowerLawNoise::fill_block`]).
+#[derive(Debug, Clone)]
+pub struct PowerLawBlockState {
+    g: Gauss4,
     s1: f64,
     s2: f64,
 }
@@ -166,6 +175,25 @@ impl PowerLawNoise {
         for x in out.iter_mut() {
             *x = gaussian(&mut st.rng);
         }
+        self.shape(&mut st.s1, &mut st.s2, out);
+    }
+
+    /// A state drawing four lanes at a time ([`Gauss4`] seeded from `rng` after the
+    /// differentiators' history is drawn from it as [`Self::state`] does): for
+    /// [`Self::fill_block`]. Its samples are not [`Self::state`]'s, but have the same law.
+    pub fn block_state(&self, rng: Xoshiro256PlusPlus) -> PowerLawBlockState {
+        let PowerLawNoiseState { mut rng, s1, s2 } = self.state(rng);
+        PowerLawBlockState {
+            g: Gauss4::new(&mut rng),
+            s1,
+            s2,
+        }
+    }
+
+    /// The next `out.len()` samples of a [`PowerLawBlockState`] (the normals four lanes at a
+    /// time, then [`Self::shape`]).
+    pub fn fill_block(&self, st: &mut PowerLawBlockState, out: &mut [f64]) {
+        st.g.fill(out);
         self.shape(&mut st.s1, &mut st.s2, out);
     }
 

@@ -34,7 +34,7 @@ pub use super::two_arm_input::{
 use super::SimModel;
 use crate::filter::{DigitalFilter, DigitalFilterState, Lagrange, LagrangeDelay, Method, Tap};
 use crate::lti::Lti;
-use crate::noise::{stream_rng, PowerLawNoise, PowerLawNoiseState as NoiseState};
+use crate::noise::{stream_rng, PowerLawBlockState as NoiseState, PowerLawNoise};
 use crate::sensor::{AnySensor, TwoArmLoop};
 use crate::{Error, Result};
 use num_complex::Complex64;
@@ -181,6 +181,8 @@ struct Ahead {
     shot: [[f64; AHEAD]; 2],
     doppler: [[f64; AHEAD]; 2],
     read: [[f64; AHEAD]; 2],
+    /// `shot - read - Doppler` of each arm (`shot - Doppler` when read after the push).
+    rest: [[f64; AHEAD]; 2],
 }
 
 impl TwoArm {
@@ -316,7 +318,7 @@ impl TwoArm {
         let on = self.on;
         let fill = |on: bool, src: &PowerLawNoise, s: &mut NoiseState, out: &mut [f64]| {
             if on {
-                src.fill(s, out);
+                src.fill_block(s, out);
             } else {
                 out.fill(0.0);
             }
@@ -331,14 +333,28 @@ impl TwoArm {
         for (out, s) in a.shot.iter_mut().zip(&mut st.shot) {
             fill(sensing, &self.arm_shot, s, &mut out[..len]);
         }
-        for k in 0..len {
-            let [d13, d12] = self.doppler_at(n0 + k as u64);
-            a.doppler[0][k] = d13;
-            a.doppler[1][k] = d12;
+        for (j, d) in self.doppler.iter().enumerate() {
+            let out = &mut a.doppler[j][..len];
+            match d {
+                // (a constant or no Doppler: no clock to evaluate)
+                ArmDopplerInput::Poly(c) if c.len() <= 1 => out.fill(d.at(0.0)),
+                _ => {
+                    for (k, x) in out.iter_mut().enumerate() {
+                        *x = d.at((n0 + k as u64) as f64 / self.fs);
+                    }
+                }
+            }
         }
         if a.reads_ahead > 0 {
             for (out, tap) in a.read.iter_mut().zip(&st.arm) {
                 st.line.read_tap_ahead(tap, &mut out[..len]);
+            }
+        } else {
+            a.read = [[0.0; AHEAD]; 2];
+        }
+        for j in 0..2 {
+            for k in 0..len {
+                a.rest[j][k] = (a.shot[j][k] - a.read[j][k]) - a.doppler[j][k];
             }
         }
         a.at = 0;
@@ -382,10 +398,10 @@ impl SimModel<NCHAN> for TwoArm {
             cmd: vec![0.0; self.cmd_mask + 1],
             n: 0,
             hold: None,
-            laser: self.laser.state(rng(stream::MASTER_LASER)),
+            laser: self.laser.block_state(rng(stream::MASTER_LASER)),
             shot: [
-                self.arm_shot.state(rng(stream::MASTER_SHOT)),
-                self.arm_shot.state(rng(arm_stream::SHOT_12)),
+                self.arm_shot.block_state(rng(stream::MASTER_SHOT)),
+                self.arm_shot.block_state(rng(arm_stream::SHOT_12)),
             ],
             ahead: Box::new(Ahead {
                 at: 0,
@@ -395,6 +411,7 @@ impl SimModel<NCHAN> for TwoArm {
                 shot: [[0.0; AHEAD]; 2],
                 doppler: [[0.0; AHEAD]; 2],
                 read: [[0.0; AHEAD]; 2],
+                rest: [[0.0; AHEAD]; 2],
             }),
         }
     }
@@ -416,7 +433,6 @@ impl SimModel<NCHAN> for TwoArm {
         let i = a.at & (AHEAD - 1);
         a.at += 1;
         let (nf, d13, d12) = (a.laser[i], a.doppler[0][i], a.doppler[1][i]);
-        let shot = [a.shot[0][i], a.shot[1][i]];
         // c(n - D) from c[n - k] and c[n - k - 1] (k >= 1: both already computed).
         let m = self.cmd_mask;
         let ni = n as usize;
@@ -424,22 +440,29 @@ impl SimModel<NCHAN> for TwoArm {
         let c_k1 = st.cmd[ni.wrapping_sub(self.delay_int + 1) & m];
         let nu = nf + ((1.0 - self.delay_frac) * c_k + self.delay_frac * c_k1);
         st.line.push(nu);
-        let (r13, r12) = if a.reads_ahead > 0 {
-            (a.read[0][i], a.read[1][i])
+        // beat_1j = nu + p_1j, p_1j = shot - read - Doppler made ahead (or, for an arm so
+        // short that it reads the sample just pushed, the read taken now).
+        let (p13, p12) = if a.reads_ahead > 0 {
+            (a.rest[0][i], a.rest[1][i])
         } else {
-            (st.line.read_tap(&st.arm[0]), st.line.read_tap(&st.arm[1]))
+            (
+                a.rest[0][i] - st.line.read_tap(&st.arm[0]),
+                a.rest[1][i] - st.line.read_tap(&st.arm[1]),
+            )
         };
-        let beat13 = nu - r13 - d13 + shot[0];
-        let beat12 = nu - r12 - d12 + shot[1];
+        let (beat13, beat12) = (nu + p13, nu + p12);
         let (sensor, cmd) = if CLOSED {
             let h = match st.hold {
                 Some(h) => h,
                 None => *st.hold.insert([d13, d12]),
             };
-            let (e13, e12) = (beat13 + h[0], beat12 + h[1]);
+            // e_1j = beat_1j + held Doppler = nu + q_1j. The sum's part known before nu
+            // is added once, and the common laser cancels exactly from the difference, so
+            // only `2 nu + q` waits on the feedback (and no rounding of nu enters e13 - e12).
+            let (q13, q12) = (p13 + h[0], p12 + h[1]);
             // (inlined: this loop is compiled for AVX2, see `AVX2_LOOP`)
-            let s = self.hp.step_inline(&mut st.hp, e13 + e12)
-                - self.hm.step_inline(&mut st.hm, e13 - e12);
+            let s = self.hp.step_inline(&mut st.hp, 2.0 * nu + (q13 + q12))
+                - self.hm.step_inline(&mut st.hm, q13 - q12);
             (s, -self.g.step_inline(&mut st.g, s))
         } else {
             (0.0, 0.0)

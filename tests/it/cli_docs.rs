@@ -178,6 +178,7 @@ const OTHER_TOOLS: &[&str] = &[
     "--timings",
     // divan's (`cargo bench ... -- --sample-count N`)
     "--sample-count",
+    "--sample-size",
 ];
 
 fn docs() -> Vec<(String, String)> {
