@@ -89,3 +89,23 @@ fn lisa_mdal_two_arm_model(b: Bencher) {
             black_box(s.0)
         });
 }
+
+/// The run issue 11's target names: lisa-mdal, the two-arm model at 100 kHz, 1000 s (1e8
+/// samples), every source on, locked, frames into a running sum (no saver). Three samples
+/// of ~10 s each; the line's page faults are 0.3 % of it, and after 33 s the arms read
+/// written memory (the 30 s bench above never does).
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn lisa_mdal_1000_s_run(b: Bencher) {
+    use armlock::design::Design;
+    use armlock::sim::{sink::Control, Model, SimConfig, Simulation};
+    let d = Design::preset("lisa-mdal").expect("preset");
+    let cfg = SimConfig::from_design(&d, Model::TwoArm, 1000.0, 1).expect("config");
+    let sim = Simulation::new(&cfg).expect("sim");
+    b.counter(ItemsCount::new(cfg.samples() as usize))
+        .bench_local(|| {
+            let mut s = Sum(0.0);
+            let out = sim.run(1, &mut s, Control::default()).expect("run");
+            assert_eq!(out, armlock::sim::sink::Outcome::Completed);
+            black_box(s.0)
+        });
+}

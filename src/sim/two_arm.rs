@@ -22,6 +22,11 @@
 //! explicit: laser, beats, sensor, command. Clock noise (through the heterodyne frequency)
 //! and spacecraft motion are not modelled.
 //!
+//! What the loop does not change (the noises, each arm's Doppler and, the arms being longer
+//! than a block, the arm reads) is made 128 samples ahead; the normals come four lanes at a
+//! time from [`crate::noise::Gauss4`], one per source stream (docs/lisa-sim.md,
+//! "Throughput").
+//!
 //! Channels: `laser`, `laser_free`, `sensor` and `command` (both 0 before the lock: the
 //! sensor filters start at the lock), `beat_13`, `beat_12`, `doppler_13`, `doppler_12`.
 
@@ -162,14 +167,13 @@ pub struct TwoArmState {
     ahead: Box<Ahead>,
 }
 
-/// How many samples' inputs [`Ahead`] holds (a power of two; 7 arrays of it stay in L1).
+/// How many samples' inputs [`Ahead`] holds (a power of two; its 9 arrays, 9 kB, stay in L1).
 const AHEAD: usize = 128;
 
 /// Everything a sample takes that the loop does not change, made [`AHEAD`] samples at a
-/// time (the noises and Doppler in their own order, the arm reads eight at a time four lanes
-/// wide: [`LagrangeDelay::read_tap_ahead`]), so the per-sample loop is the feedback path
-/// alone. The draws come from each source's own stream in the same order, and the reads
-/// are the same sums, so a run is bit for bit the per-sample one.
+/// time (each noise from its own stream, four lanes wide; the Doppler; the arm reads eight at
+/// a time four lanes wide, [`LagrangeDelay::read_tap_ahead`], the same sums as one read
+/// after each push, bit for bit), so the per-sample loop is the feedback path alone.
 struct Ahead {
     /// Next entry, and how many are filled.
     at: usize,
@@ -378,8 +382,8 @@ impl SimModel<NCHAN> for TwoArm {
     const CHANNELS: ChannelSet<NCHAN> = TWO_ARM_CHANNELS;
     // Each arm's Doppler is the model's own (`TwoArmSpec::doppler`).
     const SINGLE_ARM_DOPPLER: bool = false;
-    // Its loop is mostly filter and dot-product arithmetic: under AVX2 callgrind counted
-    // 1085 -> 1018 instructions per sample.
+    // Its loop is mostly filter arithmetic: under AVX2 callgrind counted 1085 -> 1018
+    // instructions per sample (when its arm reads were still made in the loop).
     const AVX2_LOOP: bool = true;
 
     fn state(&self, seed: u64) -> TwoArmState {

@@ -175,6 +175,15 @@ mod two_arm {
 
     #[test]
     fn open_loop_beats_equal_the_closed_form() {
+        // The preset's arms, then arms whose round trips are 16 samples (the read needs
+        // the sample just pushed: read in the loop), 20.5 (reads made 5 ahead: blocks of
+        // 5, none of the eight-wide groups) and 60.3 (45 ahead: groups and a tail).
+        for short in [None, Some([8e-3, 10.25e-3]), Some([30.15e-3, 8e-3])] {
+            open_loop_beats(short);
+        }
+    }
+
+    fn open_loop_beats(short: Option<[f64; 2]>) {
         // Laser noise only, open loop, a Doppler polynomial per arm, 1 kHz so the light
         // returns many times within the run: each beat is laser - (Lagrange-delayed laser)
         // - D_1j(t), to rounding.
@@ -183,6 +192,9 @@ mod two_arm {
         cfg.lock_time_s = f64::INFINITY;
         cfg.sources = Sources::MASTER_LASER;
         let spec = cfg.two_arm.as_mut().unwrap();
+        if let Some([tau_13, tau_12]) = short {
+            spec.arms = armlock::sensor::Arms { tau_13, tau_12 };
+        }
         spec.doppler = [
             ArmDopplerInput::Poly(vec![1.5e7, 2e3, -3.0]),
             ArmDopplerInput::Poly(vec![-1.4e7]),
