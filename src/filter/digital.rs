@@ -189,6 +189,20 @@ impl DigitalFilter {
         }
     }
 
+    /// [`Self::step_inline`] with the first-order sections' updates fused
+    /// (`x' = fnmadd(e, x, fma(k, v, x))` for `(x + k v) - e x`; second-order sections as
+    /// before): for a loop compiled with FMA (the two-arm model's). `f64::mul_add` is exact
+    /// on every CPU (in software where there is no FMA unit), so the bits are the same
+    /// everywhere, but not [`Self::step`]'s.
+    #[inline(always)]
+    pub fn step_inline_fma(&self, st: &mut DigitalFilterState, u: f64) -> f64 {
+        match &self.root {
+            Node::Chain(c) => c.step_with::<true>(&mut st.x, u),
+            Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
+            _ => self.plan.run_with::<true>(&mut st.x, &mut st.r, u),
+        }
+    }
+
     /// The exact response of the discrete system at `z = exp(i 2 pi f / fs)`.
     pub fn response_hz(&self, f: f64) -> Complex64 {
         let th = 2.0 * PI * f / self.fs;

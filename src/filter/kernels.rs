@@ -52,6 +52,12 @@ impl FirstOrderChain {
 
     #[inline(always)]
     pub(super) fn step(&self, x: &mut [f64], u: f64) -> f64 {
+        self.step_with::<false>(x, u)
+    }
+
+    /// [`Self::step`], with fused multiply-adds when `FMA` ([`chain_any`]).
+    #[inline(always)]
+    pub(super) fn step_with<const FMA: bool>(&self, x: &mut [f64], u: f64) -> f64 {
         // Unrolled for the lengths designs use (one dispatch per chain, no per-section
         // bounds checks), the general loop otherwise: the same arithmetic either way.
         macro_rules! fixed {
@@ -63,7 +69,7 @@ impl FirstOrderChain {
                             <&[f64; $n]>::try_from(&self.e[..]),
                             <&mut [f64; $n]>::try_from(&mut x[..]),
                         ) {
-                            return chain(self.g, k, e, x, u);
+                            return chain::<$n, FMA>(self.g, k, e, x, u);
                         }
                     })*
                     _ => {}
@@ -71,7 +77,7 @@ impl FirstOrderChain {
             };
         }
         fixed!(1 2 3 4 5 6 7 8 9 10 11 12);
-        chain_any(self.g, &self.k, &self.e, x, u)
+        chain_any::<FMA>(self.g, &self.k, &self.e, x, u)
     }
 }
 
@@ -80,27 +86,42 @@ impl FirstOrderChain {
 /// lanes wide counted fewer instructions but ran the hifi model 7-43 % slower (paired bench:
 /// the inputs go through a stack array), so the sections run one after the other.
 #[inline(always)]
-pub(super) fn chain<const N: usize>(
+pub(super) fn chain<const N: usize, const FMA: bool>(
     g: f64,
     k: &[f64; N],
     e: &[f64; N],
     x: &mut [f64; N],
     u: f64,
 ) -> f64 {
-    chain_any(g, k, e, x, u)
+    chain_any::<FMA>(g, k, e, x, u)
 }
 
-/// [`chain`] for any length (the same arithmetic, one section at a time).
+/// [`chain`] for any length (the same arithmetic, one section at a time). With `FMA` the
+/// update is `x' = fnmadd(e, x, fma(k, y, x))`: two roundings instead of four, and two
+/// instructions fewer where the CPU fuses (`f64::mul_add` is exact everywhere, so the bits
+/// do not depend on the CPU, only its speed does). The output `y + x` is the same. (Summing
+/// the outputs as `g u + (x_1 + ... + x_i)`, so that they wait less for `u`, cost 33
+/// instructions a two-arm sample and gained no measurable time: not kept.)
 #[inline(always)]
-fn chain_any(g: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64) -> f64 {
+fn chain_any<const FMA: bool>(g: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64) -> f64 {
     let mut y = g * u;
     for ((xi, &k), &e) in x.iter_mut().zip(k).zip(e) {
         let x0 = *xi;
         let out = y + x0;
-        *xi = (x0 + k * y) - e * x0;
+        *xi = update::<FMA>(x0, k, e, y);
         y = out;
     }
     y
+}
+
+/// A first-order state's update `x' = (x + k v) - e x`, fused when `FMA`.
+#[inline(always)]
+fn update<const FMA: bool>(x: f64, k: f64, e: f64, v: f64) -> f64 {
+    if FMA {
+        (-e).mul_add(x, k.mul_add(v, x))
+    } else {
+        (x + k * v) - e * x
+    }
 }
 
 /// One sample of `g` times `secs` in series (first- and second-order sections).
@@ -133,8 +154,21 @@ pub(super) fn cascade_step(g: f64, secs: &[Section], x: &mut [f64], u: f64) -> f
 /// plus the feed-through `d_sum`: the output `d_sum u + sum x_i` (summed as [`sum4`] does,
 /// bit for bit) and the update in one pass over independent states, four branches at a time
 /// as arrays (a plain loop is vectorised 16 wide and leaves a bank of 9 to its scalar tail).
+#[cfg(test)]
 #[inline(always)]
 pub(super) fn bank_step(d_sum: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64) -> f64 {
+    bank_step_with::<false>(d_sum, k, e, x, u)
+}
+
+/// [`bank_step`], its updates fused when `FMA` (as [`chain_any`]'s).
+#[inline(always)]
+pub(super) fn bank_step_with<const FMA: bool>(
+    d_sum: f64,
+    k: &[f64],
+    e: &[f64],
+    x: &mut [f64],
+    u: f64,
+) -> f64 {
     let n = k.len().min(e.len()).min(x.len());
     let full = n / 4 * 4;
     let mut acc = [0.0; 4];
@@ -148,7 +182,7 @@ pub(super) fn bank_step(d_sum: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64)
             let x0 = *x4;
             for j in 0..4 {
                 acc[j] += x0[j];
-                x4[j] = (x0[j] + k4[j] * u) - e4[j] * x0[j];
+                x4[j] = update::<FMA>(x0[j], k4[j], e4[j], u);
             }
         }
         i += 4;
@@ -158,7 +192,7 @@ pub(super) fn bank_step(d_sum: f64, k: &[f64], e: &[f64], x: &mut [f64], u: f64)
     for ((xi, &ki), &ei) in x[full..n].iter_mut().zip(&k[full..n]).zip(&e[full..n]) {
         let x0 = *xi;
         tail += x0;
-        *xi = (x0 + ki * u) - ei * x0;
+        *xi = update::<FMA>(x0, ki, ei, u);
     }
     d_sum * u + ((acc[0] + acc[2]) + (acc[1] + acc[3]) + tail)
 }
@@ -233,7 +267,7 @@ mod tests {
             let (mut xa, mut xb) = (values(7, n), values(7, n));
             for (i, u) in values(9, 200).into_iter().enumerate() {
                 let a = c.step(&mut xa, u);
-                let b = chain_any(1.7, &k, &e, &mut xb, u);
+                let b = chain_any::<false>(1.7, &k, &e, &mut xb, u);
                 assert_eq!(a.to_bits(), b.to_bits(), "length {n}, sample {i}");
                 assert!(xa.iter().zip(&xb).all(|(p, q)| p.to_bits() == q.to_bits()));
             }

@@ -13,7 +13,7 @@
 //! Chains of up to 12 sections carry their coefficients inline at their length, so one
 //! `match` reaches the unrolled code (no second dispatch on the length, no pointer chase).
 
-use super::kernels::{bank_step, cascade_step, chain, FirstOrderChain};
+use super::kernels::{bank_step_with, cascade_step, chain, FirstOrderChain};
 use super::section::Section;
 use super::tree::Node;
 
@@ -97,6 +97,18 @@ macro_rules! fixed_chains {
             /// AVX2 (the two-arm loop) runs it four lanes wide.
             #[inline(always)]
             pub(super) fn run(&self, x: &mut [f64], r: &mut [f64], u: f64) -> f64 {
+                self.run_with::<false>(x, r, u)
+            }
+
+            /// [`Plan::run`], the first-order updates fused when `FMA`
+            /// (`kernels::chain_any`).
+            #[inline(always)]
+            pub(super) fn run_with<const FMA: bool>(
+                &self,
+                x: &mut [f64],
+                r: &mut [f64],
+                u: f64,
+            ) -> f64 {
                 // The one bounds check per sample: every op indexes inside these (`of`).
                 let (x, r) = (&mut x[..self.xlen], &mut r[..self.regs]);
                 r[0] = u;
@@ -125,10 +137,12 @@ macro_rules! fixed_chains {
                             $(Leaf::$v(c) => {
                                 let xs = <&mut [f64; $n]>::try_from(xs)
                                     .expect("a chain's state is as long as the chain");
-                                chain(c.g, &c.k, &c.e, xs, v)
+                                chain::<$n, FMA>(c.g, &c.k, &c.e, xs, v)
                             })*
-                            Leaf::Chain(c) => c.step(xs, v),
-                            Leaf::Bank { d_sum, k, e } => bank_step(*d_sum, k, e, xs, v),
+                            Leaf::Chain(c) => c.step_with::<FMA>(xs, v),
+                            Leaf::Bank { d_sum, k, e } => {
+                                bank_step_with::<FMA>(*d_sum, k, e, xs, v)
+                            }
                             Leaf::Cascade { g, secs } => cascade_step(*g, secs, xs, v),
                             Leaf::Copy => v,
                             Leaf::Zero => 0.0,
@@ -308,6 +322,7 @@ impl Plan {
 
 #[cfg(test)]
 mod tests {
+    use super::super::kernels::bank_step;
     use super::super::tree::build;
     use super::super::Method;
     use super::*;
@@ -381,6 +396,54 @@ mod tests {
             Lti::Product(vec![resonant, Lti::Sum(bank)]),
         ]);
         vec![lisa, deep]
+    }
+
+    /// The plan run with the updates fused, in a function compiled for FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn run_fused_in_hardware(plan: &Plan, x: &mut [f64], r: &mut [f64], u: f64) -> f64 {
+        plan.run_with::<true>(x, r, u)
+    }
+
+    /// The fused form (the two-arm loop's) is the plain one to rounding, and its bits do not
+    /// depend on the CPU: run where `mul_add` is one instruction and where it is software,
+    /// the outputs and states agree bit for bit. The bound: each of `n` samples rounds each
+    /// of the `N` state updates by at most 4 eps of the largest magnitude `M` seen, and the
+    /// sections are stable (|1 - e| <= 1), so the outputs differ by at most `4 N n eps M`.
+    #[test]
+    fn the_fused_plan_is_the_plain_one_to_rounding_and_the_same_bits_on_any_cpu() {
+        #[cfg(target_arch = "x86_64")]
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        for lti in trees() {
+            let node = build(&lti, 1e5, Method::Bilinear, "test", 0).unwrap();
+            let plan = Plan::of(&node);
+            let n = node.state_len();
+            let (mut xa, mut xb, mut xc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut ra, mut rb, mut rc) = (
+                plan.new_registers(),
+                plan.new_registers(),
+                plan.new_registers(),
+            );
+            let (mut m, mut differ) = (0.0f64, false);
+            for i in 0..5000 {
+                let u = (i as f64 * 0.37).sin() * 1e3 + (i % 7) as f64;
+                let a = plan.run_with::<false>(&mut xa, &mut ra, u);
+                let b = plan.run_with::<true>(&mut xb, &mut rb, u);
+                m = xa.iter().fold(m.max(a.abs()), |m, x| m.max(x.abs()));
+                let tol = 4.0 * n as f64 * (i + 1) as f64 * f64::EPSILON * m;
+                assert!((a - b).abs() <= tol, "sample {i}: {a} vs {b} (tol {tol})");
+                differ |= a.to_bits() != b.to_bits();
+                #[cfg(target_arch = "x86_64")]
+                if fma {
+                    // SAFETY: FMA was detected above.
+                    let c = unsafe { run_fused_in_hardware(&plan, &mut xc, &mut rc, u) };
+                    assert_eq!(b.to_bits(), c.to_bits(), "sample {i}");
+                    assert!(xb.iter().zip(&xc).all(|(p, q)| p.to_bits() == q.to_bits()));
+                }
+            }
+            // (the forms do round differently: the comparison above is not vacuous)
+            assert!(differ);
+        }
     }
 
     /// The plan gives the tree walk's bits, portable and (where the CPU has it) AVX2.

@@ -74,8 +74,8 @@ pub trait SimModel<const N: usize> {
     /// [`SimConfig::doppler`]: a model that takes its Doppler elsewhere (the two-arm model,
     /// per arm) says `false`, and [`drive`] then passes 0 without evaluating it.
     const SINGLE_ARM_DOPPLER: bool = true;
-    /// Whether [`Simulation::run`] drives this model with its loop compiled for AVX2 (when
-    /// the CPU has it; same bits either way). The two-arm model says `true` (~6 % fewer
+    /// Whether [`Simulation::run`] drives this model with its loop compiled for AVX2 and FMA
+    /// (when the CPU has them; same bits either way). The two-arm model says `true` (~6 % fewer
     /// instructions per sample: 1085 -> 1018); the GRACE-FO models keep the portable loop, which an earlier
     /// AVX2 trial found ~5 % faster for them (docs/performance.md).
     const AVX2_LOOP: bool = false;
@@ -360,22 +360,26 @@ fn drive_as_asked<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
     ctl: Control,
 ) -> Result<Outcome> {
     #[cfg(target_arch = "x86_64")]
-    if M::AVX2_LOOP && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: only on a CPU with AVX2.
+    if M::AVX2_LOOP
+        && std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("fma")
+    {
+        // SAFETY: only on a CPU with AVX2 and FMA.
         return unsafe { drive_avx2(model, cfg, seed, sink, ctl) };
     }
     drive(model, cfg, seed, sink, ctl)
 }
 
-/// [`drive`] compiled for AVX2: everything it inlines (the model's step, the arm reads, the
-/// noise draws, root chains) gets three-operand and four-lane instructions. No FMA is enabled
-/// and Rust never contracts `a * b + c`, so the bits are [`drive`]'s (the two-arm run.npz hash
-/// is unchanged); ~6 % fewer instructions per two-arm sample (1085 -> 1018).
+/// [`drive`] compiled for AVX2 and FMA: everything it inlines (the model's step, the noise
+/// shaping, the filters) gets three-operand and four-lane instructions, and the explicit
+/// `f64::mul_add`s a model asks for become one instruction. Rust never contracts
+/// `a * b + c` on its own, so the bits are [`drive`]'s (where `mul_add` runs in software);
+/// ~6 % fewer instructions per two-arm sample when it came (1085 -> 1018).
 ///
 /// # Safety
-/// Only on a CPU with AVX2.
+/// Only on a CPU with AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn drive_avx2<const N: usize, M: SimModel<N>, S: FrameSink<N>>(
     model: &M,
     cfg: &SimConfig,

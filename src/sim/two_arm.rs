@@ -464,10 +464,11 @@ impl SimModel<NCHAN> for TwoArm {
             // is added once, and the common laser cancels exactly from the difference, so
             // only `2 nu + q` waits on the feedback (and no rounding of nu enters e13 - e12).
             let (q13, q12) = (p13 + h[0], p12 + h[1]);
-            // (inlined: this loop is compiled for AVX2, see `AVX2_LOOP`)
-            let s = self.hp.step_inline(&mut st.hp, 2.0 * nu + (q13 + q12))
-                - self.hm.step_inline(&mut st.hm, q13 - q12);
-            (s, -self.g.step_inline(&mut st.g, s))
+            // (inlined, first-order updates fused: this loop is compiled for AVX2 and FMA,
+            // see `AVX2_LOOP`; elsewhere `mul_add` gives the same bits, slower)
+            let s = self.hp.step_inline_fma(&mut st.hp, 2.0 * nu + (q13 + q12))
+                - self.hm.step_inline_fma(&mut st.hm, q13 - q12);
+            (s, -self.g.step_inline_fma(&mut st.g, s))
         } else {
             (0.0, 0.0)
         };
