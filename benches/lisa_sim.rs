@@ -70,16 +70,14 @@ impl armlock::sim::sink::FrameSink for Sum {
     }
 }
 
-/// The whole two-arm model of lisa-mdal-e (the stable MDAL design: a diverging run would stop
-/// early and overstate the rate) at 100 kHz, every source on, locked: 30 s
-/// (3e6 samples) per iteration (the state's 33 MB delay line is made in the timing, as in a
-/// run; over 30 s it costs ~2 %).
-#[divan::bench(sample_count = 5)]
-fn lisa_mdal_two_arm_model(b: Bencher) {
+/// `design` run for `duration_s` by the two-arm model at 100 kHz, every source on, locked,
+/// frames into a running sum; the state (and its delay line) made in the timing, as in a
+/// run.
+fn run_two_arm(b: Bencher, design: &str, duration_s: f64) {
     use armlock::design::Design;
     use armlock::sim::{sink::Control, Model, SimConfig, Simulation};
-    let d = Design::preset("lisa-mdal-e").expect("preset");
-    let cfg = SimConfig::from_design(&d, Model::TwoArm, 30.0, 1).expect("config");
+    let d = Design::preset(design).expect("preset");
+    let cfg = SimConfig::from_design(&d, Model::TwoArm, duration_s, 1).expect("config");
     let sim = Simulation::new(&cfg).expect("sim");
     b.counter(ItemsCount::new(cfg.samples() as usize))
         .bench_local(|| {
@@ -90,22 +88,18 @@ fn lisa_mdal_two_arm_model(b: Bencher) {
         });
 }
 
-/// The run issue 11's target names: lisa-mdal, the two-arm model at 100 kHz, 1000 s (1e8
-/// samples), every source on, locked, frames into a running sum (no saver). Three samples
-/// of ~10 s each; the line's page faults are 0.3 % of it, and after 33 s the arms read
-/// written memory (the 30 s bench above never does).
+/// The whole two-arm model of lisa-mdal-e (the stable MDAL design: a diverging run would stop
+/// early and overstate the rate): 30 s (3e6 samples) per iteration. The state's 33 MB delay
+/// line is made in every iteration (its page faults took ~37 ms of a ~300 ms iteration on
+/// 2026-12-20), and within 30 s the arms read only the line's never-written part.
+#[divan::bench(sample_count = 5)]
+fn lisa_mdal_two_arm_model(b: Bencher) {
+    run_two_arm(b, "lisa-mdal-e", 30.0);
+}
+
+/// The run issue 11's target names: lisa-mdal, 1000 s (1e8 samples). Three samples of ~10 s
+/// each; the line's page faults are 0.3 % of it, and after 33 s the arms read written memory.
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn lisa_mdal_1000_s_run(b: Bencher) {
-    use armlock::design::Design;
-    use armlock::sim::{sink::Control, Model, SimConfig, Simulation};
-    let d = Design::preset("lisa-mdal").expect("preset");
-    let cfg = SimConfig::from_design(&d, Model::TwoArm, 1000.0, 1).expect("config");
-    let sim = Simulation::new(&cfg).expect("sim");
-    b.counter(ItemsCount::new(cfg.samples() as usize))
-        .bench_local(|| {
-            let mut s = Sum(0.0);
-            let out = sim.run(1, &mut s, Control::default()).expect("run");
-            assert_eq!(out, armlock::sim::sink::Outcome::Completed);
-            black_box(s.0)
-        });
+    run_two_arm(b, "lisa-mdal", 1000.0);
 }

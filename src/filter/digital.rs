@@ -177,21 +177,10 @@ impl DigitalFilter {
         }
     }
 
-    /// [`Self::step`] with the whole walk inlined into the caller: for a loop compiled for
-    /// AVX2 (the two-arm model's), where it saves the out-of-line call and its register
-    /// spills. The same operations, so the same bits.
-    #[inline(always)]
-    pub fn step_inline(&self, st: &mut DigitalFilterState, u: f64) -> f64 {
-        match &self.root {
-            Node::Chain(c) => c.step(&mut st.x, u),
-            Node::Cascade { g, secs } => cascade_step(*g, secs, &mut st.x, u),
-            _ => self.plan.run(&mut st.x, &mut st.r, u),
-        }
-    }
-
-    /// [`Self::step_inline`] with the first-order sections' updates fused
-    /// (`x' = fnmadd(e, x, fma(k, v, x))` for `(x + k v) - e x`; second-order sections as
-    /// before): for a loop compiled with FMA (the two-arm model's). `f64::mul_add` is exact
+    /// [`Self::step`] with the whole walk inlined into the caller and the first-order
+    /// sections' updates fused (`x' = fnmadd(e, x, fma(k, v, x))` for `(x + k v) - e x`;
+    /// second-order sections as before): for a loop compiled for AVX2 and FMA (the two-arm
+    /// model's), where inlining saves the out-of-line call and its register spills. `f64::mul_add` is exact
     /// on every CPU (in software where there is no FMA unit), so the bits are the same
     /// everywhere, but not [`Self::step`]'s.
     #[inline(always)]

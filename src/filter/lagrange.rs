@@ -461,14 +461,7 @@ mod tests {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            // magnitudes over many decades, both signs: rounding differs if the order does
-            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((seed % 12) as i32)
-        };
+        let mut next = spread(0x9E37_79B9_7F4A_7C15, 12);
         for _ in 0..10_000 {
             let w: [f64; 32] = std::array::from_fn(|_| next());
             let x: [f64; 32] = std::array::from_fn(|_| next());
@@ -483,24 +476,22 @@ mod tests {
     /// request longer than the line allows (only `ahead` entries are written).
     #[test]
     fn reads_ahead_equal_reads_after_each_push_bit_for_bit() {
-        let mut seed = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((seed % 9) as i32)
-        };
-        for (order, delay) in [(31, 57.37), (31, 40.0), (7, 23.5), (31, 16.0)] {
+        let mut next = spread(0x2545_F491_4F6C_DD1D, 9);
+        // How far ahead, from the node set alone: a read at delay d after the push of
+        // x[n] uses x[i0 + j], i0 = floor(n - d), j = -(h - 1) ..= h, so its newest point
+        // is x[floor(n - d) + h]: 57.37 -> n - 42, 40 -> n - 24, 23.5 (h = 4) -> n - 20,
+        // 16 -> n itself (nothing ahead).
+        for (order, delay, ahead) in [
+            (31, 57.37, 42),
+            (31, 40.0, 24),
+            (7, 23.5, 20),
+            (31, 16.0, 0),
+        ] {
             let mut line = LagrangeDelay::new(Lagrange::new(order).unwrap(), delay + 1.0).unwrap();
             let tap = line.tap(delay);
+            assert_eq!(line.ahead(&tap), ahead, "order {order}, delay {delay}");
             let cap = line.capacity();
-            // (the 16-sample delay of order 31 needs the newest sample: nothing ahead)
-            assert_eq!(
-                line.ahead(&tap),
-                (tap.int + order.div_ceil(2)).saturating_sub(order + 1)
-            );
             for _ in 0..3 * cap + 5 {
-                let ahead = line.ahead(&tap);
                 let mut out = vec![f64::NAN; ahead + 3];
                 line.read_tap_ahead(&tap, &mut out);
                 assert!(out[ahead..].iter().all(|x| x.is_nan()), "wrote past ahead");
@@ -512,6 +503,17 @@ mod tests {
                 }
                 line.push(next());
             }
+        }
+    }
+
+    /// A deterministic stream of values over `decades` decades, both signs (xorshift64):
+    /// rounding differs wherever two sums are not formed in the same order.
+    fn spread(mut seed: u64, decades: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((seed % decades) as i32)
         }
     }
 

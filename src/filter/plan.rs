@@ -1,6 +1,7 @@
 //! A [`super::DigitalFilter`]'s tree flattened into a list of leaf steps over registers: the
 //! per-sample walk without recursion or slice splitting, one `match` per leaf, at any depth
-//! (the two-arm loop, which inlines it: 943 -> 919 instructions per sample).
+//! (first measured on the two-arm loop, which inlines it: 943 -> 919 instructions per
+//! sample).
 //!
 //! Register 0 holds the input, register 1 the output. A series of nodes passes its value
 //! through fresh registers; a parallel node sums its children's outputs into one register,
@@ -92,9 +93,9 @@ macro_rules! fixed_chains {
         }
 
         impl Plan {
-            /// One sample: `x` the state variables, `r` the registers ([`Plan::registers`]
-            /// long, made by [`Plan::new_registers`]). Inlined, so a caller compiled for
-            /// AVX2 (the two-arm loop) runs it four lanes wide.
+            /// One sample: `x` the state variables, `r` the registers (made by
+            /// [`Plan::new_registers`]). Inlined, so a caller compiled for AVX2 runs it
+            /// four lanes wide.
             #[inline(always)]
             pub(super) fn run(&self, x: &mut [f64], r: &mut [f64], u: f64) -> f64 {
                 self.run_with::<false>(x, r, u)

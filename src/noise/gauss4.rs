@@ -203,7 +203,8 @@ fn tail(s: &mut [[u64; 4]; 4], j: usize, u: f64) -> f64 {
 /// How the AVX2 path reads `X[i]` and `X[i + 1]`: two `vgatherqpd` (`true`), or one 16-byte
 /// load of each lane's adjacent pair (`false`). Measured 2026-12-20 (docs/performance.md,
 /// "Gaussian draws"): the gathers take fewer instructions but ~45 % more CPU time on this
-/// machine's Xeon, so the loads are kept; the gathers stay one switch away for other CPUs.
+/// machine's AMD EPYC, so the loads are kept; the gathers stay one switch away for other
+/// CPUs.
 #[cfg(target_arch = "x86_64")]
 const GATHER: bool = false;
 

@@ -143,39 +143,9 @@ impl PowerLawNoise {
     /// The next sample (one Gaussian draw).
     #[inline(always)]
     pub fn sample(&self, st: &mut PowerLawNoiseState) -> f64 {
-        let w = self.sigma * gaussian(&mut st.rng);
-        match self.exponent {
-            -2 => {
-                st.s1 += w;
-                st.s2 += st.s1;
-                st.s2
-            }
-            -1 => {
-                st.s1 += w;
-                st.s1
-            }
-            1 => {
-                let y = w - st.s1;
-                st.s1 = w;
-                y
-            }
-            2 => {
-                let y = w - 2.0 * st.s1 + st.s2;
-                st.s2 = st.s1;
-                st.s1 = w;
-                y
-            }
-            _ => w,
-        }
-    }
-
-    /// The next `out.len()` samples, bit for bit those of as many [`Self::sample`] calls:
-    /// the draws first, then the integration or differencing, its case chosen once.
-    pub fn fill(&self, st: &mut PowerLawNoiseState, out: &mut [f64]) {
-        for x in out.iter_mut() {
-            *x = gaussian(&mut st.rng);
-        }
-        self.shape(&mut st.s1, &mut st.s2, out);
+        let mut w = gaussian(&mut st.rng);
+        self.shape(&mut st.s1, &mut st.s2, std::slice::from_mut(&mut w));
+        w
     }
 
     /// A state drawing four lanes at a time ([`Gauss4`] seeded from `rng` after the
@@ -198,9 +168,10 @@ impl PowerLawNoise {
     }
 
     /// Turns standard normals `w` in place into samples: `sigma w`, then the running sums
-    /// or differences with memory `s1`, `s2` (as [`Self::sample`] does one at a time).
-    #[inline]
-    pub fn shape(&self, s1: &mut f64, s2: &mut f64, w: &mut [f64]) {
+    /// or differences with memory `s1`, `s2` (the one place this arithmetic is written:
+    /// [`Self::sample`] passes one normal, [`Self::fill_block`] a block).
+    #[inline(always)]
+    fn shape(&self, s1: &mut f64, s2: &mut f64, w: &mut [f64]) {
         let sigma = self.sigma;
         match self.exponent {
             -2 => {

@@ -167,7 +167,7 @@ pub struct TwoArmState {
     ahead: Box<Ahead>,
 }
 
-/// How many samples' inputs [`Ahead`] holds (a power of two; its 9 arrays, 9 kB, stay in L1).
+/// How many samples' inputs [`Ahead`] holds (a power of two; its 7 arrays, 7 kB, stay in L1).
 const AHEAD: usize = 128;
 
 /// Everything a sample takes that the loop does not change, made [`AHEAD`] samples at a
@@ -182,8 +182,8 @@ struct Ahead {
     /// just pushed, and is read after the push).
     reads_ahead: usize,
     laser: [f64; AHEAD],
-    shot: [[f64; AHEAD]; 2],
     doppler: [[f64; AHEAD]; 2],
+    /// The arm reads (scratch for `rest`).
     read: [[f64; AHEAD]; 2],
     /// `shot - read - Doppler` of each arm (`shot - Doppler` when read after the push).
     rest: [[f64; AHEAD]; 2],
@@ -333,8 +333,9 @@ impl TwoArm {
             &mut st.laser,
             &mut a.laser[..len],
         );
+        // The sensing noise straight into `rest`, which the reads and Doppler then join.
         let sensing = on.master_shot || on.repeater_shot;
-        for (out, s) in a.shot.iter_mut().zip(&mut st.shot) {
+        for (out, s) in a.rest.iter_mut().zip(&mut st.shot) {
             fill(sensing, &self.arm_shot, s, &mut out[..len]);
         }
         for (j, d) in self.doppler.iter().enumerate() {
@@ -349,16 +350,18 @@ impl TwoArm {
                 }
             }
         }
-        if a.reads_ahead > 0 {
-            for (out, tap) in a.read.iter_mut().zip(&st.arm) {
-                st.line.read_tap_ahead(tap, &mut out[..len]);
-            }
-        } else {
-            a.read = [[0.0; AHEAD]; 2];
-        }
         for j in 0..2 {
-            for k in 0..len {
-                a.rest[j][k] = (a.shot[j][k] - a.read[j][k]) - a.doppler[j][k];
+            let (rest, dop) = (&mut a.rest[j][..len], &a.doppler[j][..len]);
+            if a.reads_ahead > 0 {
+                let read = &mut a.read[j][..len];
+                st.line.read_tap_ahead(&st.arm[j], read);
+                for ((r, x), d) in rest.iter_mut().zip(&*read).zip(dop) {
+                    *r = (*r - x) - d;
+                }
+            } else {
+                for (r, d) in rest.iter_mut().zip(dop) {
+                    *r -= d;
+                }
             }
         }
         a.at = 0;
@@ -412,7 +415,6 @@ impl SimModel<NCHAN> for TwoArm {
                 len: 0,
                 reads_ahead,
                 laser: [0.0; AHEAD],
-                shot: [[0.0; AHEAD]; 2],
                 doppler: [[0.0; AHEAD]; 2],
                 read: [[0.0; AHEAD]; 2],
                 rest: [[0.0; AHEAD]; 2],

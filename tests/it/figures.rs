@@ -471,36 +471,3 @@ fn library_example_figures_pass_the_check() {
         );
     }
 }
-
-#[test]
-fn every_report_figure_passes_the_check() {
-    // `reproduce --quick` run once with the figure check strict (common/shared.rs), shared
-    // with other tests: it succeeded, and under the strict check a page figure with any
-    // problem is an error before it is written (`report::write`), so every page figure
-    // passed; each is written as `STEM.svg` in the output directory.
-    let dir = &crate::common::shared::reproduced().dir;
-    let mut figs: Vec<(String, String)> = std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.unwrap().path();
-            let stem = p.file_stem()?.to_string_lossy().into_owned();
-            (p.extension()? == "svg").then(|| (stem, std::fs::read_to_string(&p).unwrap()))
-        })
-        .collect();
-    figs.sort();
-    let stems: Vec<&str> = figs.iter().map(|f| f.0.as_str()).collect();
-    for s in [
-        "bode",
-        "nyquist",
-        "doppler",
-        "pulling",
-        "asd",
-        "table2",
-        "lock-transient",
-    ] {
-        assert!(stems.contains(&s), "{s} missing from {stems:?}");
-    }
-    for (stem, svg) in &figs {
-        assert!(!svg.contains("sqrt(Hz)"), "{stem}");
-    }
-}

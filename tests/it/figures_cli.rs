@@ -74,11 +74,28 @@ fn manifests(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn reproduce_figures_pass_the_check_and_econ_runs_hold_only_their_channels() {
-    // `reproduce --quick`, strict, shared with other tests (common/shared.rs).
+    // `reproduce --quick`, strict, shared with other tests (common/shared.rs): it succeeded,
+    // and under the strict check a page figure with any problem is an error before it is
+    // written (`report::write`), so every figure written passed.
     let out = &crate::common::shared::reproduced().dir;
     let s = svgs(out);
-    for want in ["bode", "nyquist", "doppler", "pulling", "asd", "table2"] {
+    for want in [
+        "bode",
+        "nyquist",
+        "doppler",
+        "pulling",
+        "asd",
+        "table2",
+        "lock-transient",
+    ] {
         assert!(s.iter().any(|x| x == want), "{want} missing from {s:?}");
+    }
+    for stem in &s {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(
+            !svg.contains("sqrt(Hz)"),
+            "{stem}: labels write √Hz, not sqrt(Hz)"
+        );
     }
     let mut m = Vec::new();
     manifests(&out.join("runs"), &mut m);

@@ -18,24 +18,6 @@ fn streams_are_jumps_of_one_splitmix_seeded_generator() {
     }
 }
 
-/// A block filled at once is the same samples as one call per sample, for every exponent
-/// and across block boundaries of uneven lengths.
-#[test]
-fn filled_blocks_are_the_samples_one_at_a_time_bit_for_bit() {
-    for e in -2..=2 {
-        let src = PowerLawNoise::new(3.0, e, 1e3).unwrap();
-        let (mut a, mut b) = (src.state(stream_rng(4, 1)), src.state(stream_rng(4, 1)));
-        let one: Vec<u64> = (0..1000).map(|_| src.sample(&mut a).to_bits()).collect();
-        let mut blocks = Vec::new();
-        for len in [1, 7, 128, 300, 64, 500] {
-            let mut out = vec![0.0; len];
-            src.fill(&mut b, &mut out);
-            blocks.extend(out.iter().map(|x| x.to_bits()));
-        }
-        assert_eq!(one, blocks[..1000], "exponent {e}");
-    }
-}
-
 #[test]
 fn same_seed_same_bits_different_stream_different_numbers() {
     let src = PowerLawNoise::new(40e3, -1, 100e3).unwrap();
@@ -125,40 +107,64 @@ fn power_law_asds_match_their_specification_over_four_decades() {
         (1e-6, 2, 4),
     ] {
         let src = PowerLawNoise::new(asd, e, fs).unwrap();
+        // One draw at a time (the GRACE-FO models) and in blocks of 128 from four lanes
+        // (the two-arm model): different numbers, one law.
         let mut st = src.state(stream_rng(2026, stream));
-        let x: Vec<f64> = (0..nseg * kseg).map(|_| src.sample(&mut st)).collect();
-        let p = psd(&x, nseg, fs, e < 0);
-        let df = fs / nseg as f64;
-        // octave bands from bin 8 (3 Hz) to Nyquist: 4.2 decades
-        let mut lo = 8usize;
-        let mut bands = 0;
-        while lo < nseg / 2 {
-            let hi = (2 * lo).min(nseg / 2);
-            let ratio: f64 = (lo..hi)
-                .map(|k| p[k] / src.discrete_asd_hz(k as f64 * df).powi(2))
-                .sum::<f64>()
-                / (hi - lo) as f64;
-            // Each bin is chi^2 with 2 kseg dof; Hann neighbours are correlated, so count
-            // half the bins as independent: sd = 1/sqrt(kseg (hi - lo) / 2). 5 sigma, plus
-            // 10% for window leakage on the steepest spectra in the lowest band.
-            let sd = 1.0 / ((kseg * (hi - lo)) as f64 / 2.0).sqrt();
-            let tol = 5.0 * sd + if lo == 8 { 0.1 } else { 0.0 };
-            assert!(
-                (ratio - 1.0).abs() < tol,
-                "exponent {e}: band [{:.1}, {:.1}) Hz: PSD ratio {ratio:.4} (tol {tol:.4})",
-                lo as f64 * df,
-                hi as f64 * df
-            );
-            lo = hi;
-            bands += 1;
+        let one: Vec<f64> = (0..nseg * kseg).map(|_| src.sample(&mut st)).collect();
+        let mut bst = src.block_state(stream_rng(2026, stream));
+        let mut blocks = vec![0.0; nseg * kseg];
+        for b in blocks.chunks_mut(128) {
+            src.fill_block(&mut bst, b);
         }
-        assert!(bands >= 13);
+        assert_ne!(one[..8], blocks[..8]);
+        for (how, x) in [("one at a time", one), ("in blocks", blocks)] {
+            check_bands(&src, &x, nseg, kseg, fs, e, how);
+        }
         // The discrete ASD is the power law itself within 1% per order below 0.078 fs.
         for f in [1.0, 100.0, 7.8e3] {
             let dev = src.discrete_asd_hz(f) / src.asd_hz(f) - 1.0;
             assert!(dev.abs() <= 1.0102f64.powi(e.abs()) - 1.0, "{f}: {dev}");
         }
     }
+}
+
+/// The PSD of `x` against the generator's exact discrete ASD, in octave bands from 3 Hz to
+/// Nyquist, each within 5 sigma of the estimate's chi-square spread.
+fn check_bands(
+    src: &PowerLawNoise,
+    x: &[f64],
+    nseg: usize,
+    kseg: usize,
+    fs: f64,
+    e: i32,
+    how: &str,
+) {
+    let p = psd(x, nseg, fs, e < 0);
+    let df = fs / nseg as f64;
+    // octave bands from bin 8 (3 Hz) to Nyquist: 4.2 decades
+    let mut lo = 8usize;
+    let mut bands = 0;
+    while lo < nseg / 2 {
+        let hi = (2 * lo).min(nseg / 2);
+        let ratio: f64 = (lo..hi)
+            .map(|k| p[k] / src.discrete_asd_hz(k as f64 * df).powi(2))
+            .sum::<f64>()
+            / (hi - lo) as f64;
+        // Each bin is chi^2 with 2 kseg dof; Hann neighbours are correlated, so count
+        // half the bins as independent: sd = 1/sqrt(kseg (hi - lo) / 2). 5 sigma, plus
+        // 10% for window leakage on the steepest spectra in the lowest band.
+        let sd = 1.0 / ((kseg * (hi - lo)) as f64 / 2.0).sqrt();
+        let tol = 5.0 * sd + if lo == 8 { 0.1 } else { 0.0 };
+        assert!(
+            (ratio - 1.0).abs() < tol,
+            "exponent {e}, {how}: band [{:.1}, {:.1}) Hz: PSD ratio {ratio:.4} (tol {tol:.4})",
+            lo as f64 * df,
+            hi as f64 * df
+        );
+        lo = hi;
+        bands += 1;
+    }
+    assert!(bands >= 13);
 }
 
 #[test]
