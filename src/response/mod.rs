@@ -33,6 +33,7 @@
 
 pub mod analysis;
 pub mod budget;
+pub mod extrema;
 pub mod figures;
 pub mod grid;
 pub mod lisa;
