@@ -14,6 +14,8 @@
 //! - [`spectral`]: Welch and LPSD spectral densities;
 //! - [`plot`]: SVG/PNG figures with an embedded font;
 //! - [`system`]: one description of the physical system, built once from a design;
+//! - [`requirements`]: requirement tables and verdicts (types and validation);
+//! - [`verdict`]: the one judge of a design's requirements, above the analysis;
 //! - [`run`]: the library-level run API (what `armlock simulate` / `analyze` do);
 //! - [`study`]: design studies: figures of merit, sweeps, shards and their merge;
 //! - [`report`]: the paper's reproduction.
@@ -35,6 +37,7 @@ pub mod sim;
 pub mod spectral;
 pub mod study;
 pub mod system;
+pub mod verdict;
 
 pub use error::{Error, Result};
 

@@ -1,7 +1,9 @@
 //! Requirements a loop is judged against: ASD curves and scalar limits, read from a
-//! `[requirements]` TOML table, and [`judge`], which returns pass/fail per requirement with
-//! the measured value and the margin. Independent of any mission (LISA.md's two curves are
-//! ready-made as [`Curve::tdi_capability`] and [`Curve::prestabilised_laser`]).
+//! `[requirements]` TOML table and checked, and the [`Verdict`] a judge gives each. The judge
+//! itself (what is measured, how curves are refined) is [`crate::verdict`], above the
+//! analysis; this module is types and validation only and imports nothing of the analysis.
+//! Independent of any mission (LISA.md's two curves are ready-made as
+//! [`Curve::tdi_capability`] and [`Curve::prestabilised_laser`]).
 //!
 //! ```toml
 //! [requirements]
@@ -20,9 +22,6 @@
 //! band_hz = [1e-4, 1.0]
 //! ```
 
-use crate::response::budget::{noise_budget, BudgetInputs};
-use crate::response::Loop;
-use crate::study::metrics::Metrics;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -238,6 +237,43 @@ fn check_band(b: [f64; 2], key: &str) -> Result<()> {
 }
 
 impl Requirements {
+    /// Every key of the `[requirements]` table, in the order the judge gives its verdicts
+    /// (`curves` and `min_suppression` are lists: one verdict per entry).
+    pub const KEYS: [&'static str; 11] = [
+        "stable",
+        "lower_ugf_hz",
+        "lower_pm_deg",
+        "min_phase_margin_deg",
+        "upper_ugf_hz",
+        "min_nulls_bridged",
+        "max_enhancement_db",
+        "max_noise_amplification",
+        "max_pulling_hz",
+        "curves",
+        "min_suppression",
+    ];
+
+    /// How many verdicts the table asks for: one per scalar key given, one per curve and band.
+    pub fn count(&self) -> usize {
+        let scalars = [
+            self.stable.is_some(),
+            self.lower_ugf_hz.is_some(),
+            self.lower_pm_deg.is_some(),
+            self.min_phase_margin_deg.is_some(),
+            self.upper_ugf_hz.is_some(),
+            self.min_nulls_bridged.is_some(),
+            self.max_enhancement_db.is_some(),
+            self.max_noise_amplification.is_some(),
+            self.max_pulling_hz.is_some(),
+        ];
+        scalars.iter().filter(|&&b| b).count() + self.curves.len() + self.min_suppression.len()
+    }
+
+    /// Whether the table asks for nothing.
+    pub fn is_empty(&self) -> bool {
+        self.count() == 0
+    }
+
     /// Reads the `[requirements]` table of a TOML document (`origin` names it in errors;
     /// an absent table is no requirements). Syntax and type errors give `origin:line:column`
     /// and toml's message with the key; values are then checked by key.
@@ -247,6 +283,18 @@ impl Requirements {
         let Some(req) = value.get("requirements") else {
             return Ok(Requirements::default());
         };
+        // An unknown key is named as the key it is, with the kinds the judge knows.
+        if let Some(t) = req.as_table() {
+            if let Some(k) = t.keys().find(|k| !Requirements::KEYS.contains(&k.as_str())) {
+                return Err(Error::input(
+                    format!("{origin}: requirements.{k}"),
+                    format!(
+                        "unknown requirement; the judge knows {}",
+                        Requirements::KEYS.join(", ")
+                    ),
+                ));
+            }
+        }
         let r: Requirements = req.clone().try_into().map_err(|e: toml::de::Error| {
             Error::input(format!("{origin}: requirements"), e.message().to_string())
         })?;
@@ -325,257 +373,107 @@ fn toml_err(e: &toml::de::Error, text: &str, origin: &str) -> Error {
     Error::input(at, e.message().to_string())
 }
 
-/// What a loop measured, for [`judge`]. `None` fields are not judged.
-pub struct Measured<'a> {
-    /// The smallest phase margin over all crossings (deg).
-    pub min_phase_margin_deg: Option<f64>,
-    /// `max |1/(1+L)|`.
-    pub max_noise_amplification: Option<f64>,
-    /// The lower UGF (Hz).
-    pub lower_ugf_hz: Option<f64>,
-    /// Peak pulling (Hz).
-    pub pulling_hz: Option<f64>,
-    /// The ASD judged against the curves, at `f` Hz.
-    pub asd: Option<&'a dyn Fn(f64) -> f64>,
-    /// `|1 + L(f)|` for the suppression requirements.
-    pub suppression: Option<&'a dyn Fn(f64) -> f64>,
-}
 
-/// One requirement's verdict (it reads back from a `summary.json`).
+/// One requirement's verdict (it reads back from a `summary.json`: a measurement that does
+/// not exist is written as `null` and read back as NaN).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 pub struct Verdict {
-    /// Which requirement.
+    /// Which requirement: its key (`min_phase_margin_deg`), a curve's name, or
+    /// `min_suppression[f_lo Hz, f_hi Hz]`.
     pub name: String,
+    /// Its place in the table: `requirements.KEY`, `requirements.curves[i]`,
+    /// `requirements.min_suppression[i]`.
+    pub key: String,
     /// Passed.
     pub pass: bool,
-    /// The measured value (for a curve: the ASD where the ratio is worst).
+    /// The measured value (for a curve: the ASD where the ratio is worst); NaN (`null`) if
+    /// the measurement does not exist (see `note`).
+    #[serde(deserialize_with = "nan_if_null")]
     pub measured: f64,
     /// The limit (for a curve: its value there).
+    #[serde(deserialize_with = "nan_if_null")]
     pub limit: f64,
-    /// Margin: `limit/measured` for upper limits, `measured/limit` for lower ones (> 1 passes;
-    /// a range gives the smaller of the two).
+    /// Margin: `limit/measured` for upper limits, `measured/limit` for lower ones (>= 1
+    /// passes; a range gives the smaller of the two; a limit in dB gives
+    /// `10^((limit - measured)/20)`); 0 when the measurement does not exist.
+    #[serde(deserialize_with = "nan_if_null")]
     pub margin: f64,
-    /// Where (Hz), for a curve or band requirement.
+    /// Where (Hz), for a curve, a band or a peak.
     pub f: Option<f64>,
+    /// Why a requirement failed without a measurement (no crossing, loop unstable, not
+    /// computed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
-/// Worst ratio `g(f)/h(f)` (smallest) over a log grid of `n` points per decade in `band`.
-fn worst_ratio(
-    band: [f64; 2],
-    g: impl Fn(f64) -> f64,
-    h: impl Fn(f64) -> f64,
-) -> (f64, f64, f64, f64) {
-    let per_decade = 100.0;
-    let n = (((band[1] / band[0]).log10() * per_decade).ceil() as usize).max(1);
-    let mut best = (f64::INFINITY, band[0], 0.0, 0.0);
-    for i in 0..=n {
-        let f = band[0] * (band[1] / band[0]).powf(i as f64 / n as f64);
-        let (a, b) = (g(f), h(f));
-        if a / b < best.0 {
-            best = (a / b, f, a, b);
-        }
-    }
-    best
+/// `null` (serde_json's NaN) as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
-/// Judges `m` against `r` (requirements whose measurement is missing are skipped).
-/// Curves and bands are judged on a log grid of 100 points per decade.
-pub fn judge(r: &Requirements, m: &Measured) -> Result<Vec<Verdict>> {
-    let mut v = Vec::new();
-    let upper = |name: &str, meas: f64, lim: f64| Verdict {
-        name: name.into(),
-        pass: meas <= lim,
-        measured: meas,
-        limit: lim,
-        margin: lim / meas,
-        f: None,
-    };
-    let lower = |name: &str, meas: f64, lim: f64| Verdict {
-        name: name.into(),
-        pass: meas >= lim,
-        measured: meas,
-        limit: lim,
-        margin: meas / lim,
-        f: None,
-    };
-    if let (Some(l), Some(x)) = (r.min_phase_margin_deg, m.min_phase_margin_deg) {
-        v.push(lower("min_phase_margin_deg", x, l));
-    }
-    if let (Some(l), Some(x)) = (r.max_noise_amplification, m.max_noise_amplification) {
-        v.push(upper("max_noise_amplification", x, l));
-    }
-    if let (Some(l), Some(x)) = (r.max_pulling_hz, m.pulling_hz) {
-        v.push(upper("max_pulling_hz", x, l));
-    }
-    if let (Some(rg), Some(x)) = (r.lower_ugf_hz, m.lower_ugf_hz) {
-        let lo = rg.min.map_or(f64::INFINITY, |a| x / a);
-        let hi = rg.max.map_or(f64::INFINITY, |b| b / x);
-        v.push(Verdict {
-            name: "lower_ugf_hz".into(),
-            pass: lo >= 1.0 && hi >= 1.0,
-            measured: x,
-            limit: if lo < hi {
-                rg.min.unwrap_or(0.0)
-            } else {
-                rg.max.unwrap_or(0.0)
-            },
-            margin: lo.min(hi),
-            f: None,
-        });
-    }
-    if let Some(asd) = m.asd {
-        for (i, c) in r.curves.iter().enumerate() {
-            let c = c.resolve(&format!("requirements.curves[{i}]"))?;
-            let (ratio, f, lim, meas) = worst_ratio(c.band_hz, |f| c.at(f), asd);
-            v.push(Verdict {
-                name: c.name.clone(),
-                pass: ratio >= 1.0,
-                measured: meas,
-                limit: lim,
-                margin: ratio,
-                f: Some(f),
-            });
+impl Verdict {
+    /// The requirement in words, with the sense of its limit (by its key: a curve's name is
+    /// free text).
+    pub fn describe(&self) -> String {
+        let k = self.key.trim_start_matches("requirements.");
+        match k {
+            "stable" => "closed loop stable (Nyquist; 1 = stable)".into(),
+            "lower_ugf_hz" => "lower unity-gain frequency within range (Hz)".into(),
+            "lower_pm_deg" => "phase margin at the lower UGF within range (deg)".into(),
+            "min_phase_margin_deg" => "smallest phase margin >= limit (deg)".into(),
+            "upper_ugf_hz" => "upper unity-gain frequency within range (Hz)".into(),
+            "min_nulls_bridged" => "arm nulls below the upper UGF >= limit".into(),
+            "max_enhancement_db" => "max noise enhancement 20 log10 |1/(1+L)| <= limit (dB)".into(),
+            "max_noise_amplification" => "max noise amplification |1/(1+L)| <= limit".into(),
+            "max_pulling_hz" => "Doppler pulling (RMS) <= limit (Hz)".into(),
+            k if k.starts_with("curves") => {
+                format!("locked noise below curve `{}` (Hz/√Hz)", self.name)
+            }
+            k if k.starts_with("min_suppression") => format!(
+                "suppression |1+L| >= limit in {}",
+                self.name.trim_start_matches("min_suppression")
+            ),
+            _ => self.name.clone(),
         }
     }
-    if let Some(sup) = m.suppression {
-        for b in &r.min_suppression {
-            let (ratio, f, meas, lim) = worst_ratio(b.band_hz, sup, |_| b.min_factor);
-            v.push(Verdict {
-                name: format!("min_suppression[{} Hz, {} Hz]", b.band_hz[0], b.band_hz[1]),
-                pass: ratio >= 1.0,
-                measured: meas,
-                limit: lim,
-                margin: ratio,
-                f: Some(f),
-            });
-        }
-    }
-    Ok(v)
-}
 
-/// A range verdict: margin `min(x/min, max/x)` (> 1 inside).
-fn range_verdict(name: &str, x: f64, rg: Range) -> Verdict {
-    let lo = rg.min.map_or(f64::INFINITY, |a| x / a);
-    let hi = rg.max.map_or(f64::INFINITY, |b| b / x);
-    Verdict {
-        name: name.into(),
-        pass: lo >= 1.0 && hi >= 1.0,
-        measured: x,
-        limit: if lo < hi {
-            rg.min.unwrap_or(0.0)
-        } else {
-            rg.max.unwrap_or(0.0)
-        },
-        margin: lo.min(hi),
-        f: None,
+    /// One line: `PASS|FAIL what: measured vs limit [at f Hz] (margin xM)[: note]`.
+    pub fn line(&self) -> String {
+        format!(
+            "{} {}: {} vs limit {}{} (margin x{}){}",
+            if self.pass { "PASS" } else { "FAIL" },
+            self.describe(),
+            num(self.measured),
+            num(self.limit),
+            self.f.map_or(String::new(), |f| format!(" at {} Hz", num(f))),
+            num(self.margin),
+            self.note.as_ref().map_or(String::new(), |n| format!(": {n}"))
+        )
     }
 }
 
-/// A requirement whose measurement does not exist (no crossing, unstable loop): fails.
-fn missing(name: &str, limit: f64) -> Verdict {
-    Verdict {
-        name: name.into(),
-        pass: false,
-        measured: f64::NAN,
-        limit,
-        margin: 0.0,
-        f: None,
+/// The verdicts as text: `requirements: N of M met`, then one indented [`Verdict::line`]
+/// each (what `analyze` prints for one- and two-arm designs).
+pub fn verdict_lines(vs: &[Verdict]) -> String {
+    let met = vs.iter().filter(|v| v.pass).count();
+    let mut out = format!("requirements: {met} of {} met\n", vs.len());
+    for v in vs {
+        out.push_str("  ");
+        out.push_str(&v.line());
+        out.push('\n');
     }
+    out
 }
 
-/// Judges a design's [`Metrics`] (and its delayed loop `lp`, for the band suppressions and,
-/// with `budget`, the curves against the predicted locked noise: the budget's total) against
-/// every requirement of `r`. Unlike [`judge`], a requirement whose measurement is missing
-/// (e.g. no lower UGF) fails instead of being skipped.
-pub fn judge_metrics(
-    r: &Requirements,
-    m: &Metrics,
-    lp: &Loop,
-    budget: Option<&BudgetInputs>,
-) -> Result<Vec<Verdict>> {
-    let enh = m.max_enhancement_db.map(|d| 10f64.powf(d / 20.0));
-    let sup = |f: f64| 1.0 / lp.closed_loop(f).norm();
-    let asd = |f: f64| match budget {
-        Some(b) => noise_budget(lp, b, &[f]).total[0],
-        None => f64::NAN,
-    };
-    let measured = Measured {
-        min_phase_margin_deg: m.min_pm_deg,
-        max_noise_amplification: enh,
-        lower_ugf_hz: m.lower_ugf_hz,
-        pulling_hz: m.pulling_hz,
-        asd: budget.map(|_| &asd as &dyn Fn(f64) -> f64),
-        suppression: Some(&sup),
-    };
-    let mut v = judge(r, &measured)?;
-    let pairs: [(&str, Option<f64>, bool); 4] = [
-        (
-            "min_phase_margin_deg",
-            r.min_phase_margin_deg,
-            m.min_pm_deg.is_none(),
-        ),
-        (
-            "max_noise_amplification",
-            r.max_noise_amplification,
-            enh.is_none(),
-        ),
-        ("max_pulling_hz", r.max_pulling_hz, m.pulling_hz.is_none()),
-        (
-            "lower_ugf_hz",
-            r.lower_ugf_hz.map(|g| g.min.or(g.max).unwrap_or(0.0)),
-            m.lower_ugf_hz.is_none(),
-        ),
-    ];
-    for (name, lim, absent) in pairs {
-        if let (Some(l), true) = (lim, absent) {
-            v.push(missing(name, l));
-        }
+/// 4 significant digits, in exponent form outside 1e-3..1e5.
+fn num(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{x:.3e}")
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
     }
-    if let Some(want) = r.stable {
-        let ok = m.stable == Some(want);
-        v.push(Verdict {
-            name: "stable".into(),
-            pass: ok,
-            measured: m.stable.map_or(f64::NAN, |s| if s { 1.0 } else { 0.0 }),
-            limit: if want { 1.0 } else { 0.0 },
-            margin: if ok { 1.0 } else { 0.0 },
-            f: None,
-        });
-    }
-    for (name, rg, x) in [
-        ("lower_pm_deg", r.lower_pm_deg, m.lower_pm_deg),
-        ("upper_ugf_hz", r.upper_ugf_hz, m.upper_ugf_hz),
-    ] {
-        match (rg, x) {
-            (Some(rg), Some(x)) => v.push(range_verdict(name, x, rg)),
-            (Some(rg), None) => v.push(missing(name, rg.min.or(rg.max).unwrap_or(0.0))),
-            _ => {}
-        }
-    }
-    if let Some(n) = r.min_nulls_bridged {
-        let x = m.nulls_bridged.unwrap_or(0) as f64;
-        v.push(Verdict {
-            name: "min_nulls_bridged".into(),
-            pass: x >= n as f64,
-            measured: x,
-            limit: n as f64,
-            margin: if n == 0 { f64::INFINITY } else { x / n as f64 },
-            f: None,
-        });
-    }
-    if let Some(l) = r.max_enhancement_db {
-        match m.max_enhancement_db {
-            // In dB the margin is a difference: 1 + (limit - measured)/20 dB keeps "> 1 passes".
-            Some(x) => v.push(Verdict {
-                name: "max_enhancement_db".into(),
-                pass: x <= l,
-                measured: x,
-                limit: l,
-                margin: 10f64.powf((l - x) / 20.0),
-                f: m.max_enhancement_hz,
-            }),
-            None => v.push(missing("max_enhancement_db", l)),
-        }
-    }
-    Ok(v)
 }

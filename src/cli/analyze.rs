@@ -1,5 +1,7 @@
 //! `armlock analyze`: the exact-delay frequency-domain analysis of a design.
 
+use armlock::requirements::Verdict;
+use armlock::response::scan::ScanSettings;
 use armlock::response::{DesignAnalysis, LoopReport, MarginSettings};
 use armlock::run::{AnalyzeRequest, DopplerSource};
 use armlock::Error;
@@ -32,64 +34,116 @@ pub struct Args {
     #[arg(long, help = JSON_HELP, help_heading = OUTPUTS)]
     pub json: bool,
     /// Also print every unity-gain crossing, the other figures of merit, the noise budget
-    /// and the Doppler estimates with their settings (all of it is in summary.json).
+    /// and the Doppler estimates with their settings (all of it is in summary.json). For a
+    /// two-arm design: the lowest-margin crossings the scan keeps (its 10 worst of all,
+    /// instead of 5), not each of its hundreds of thousands.
     #[arg(short, long, help_heading = OUTPUTS)]
     pub verbose: bool,
-    /// Lowest frequency of the analysis grid, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 1e-5, allow_hyphen_values = true, help_heading = OPTIONS)]
-    pub f_min: f64,
-    /// Highest frequency of the analysis grid, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 1e5, allow_hyphen_values = true, help_heading = OPTIONS)]
-    pub f_max: f64,
-    /// Points per decade of the base log grid (the grid is dense around every arm null).
-    #[arg(long, value_name = "N", default_value_t = 200, help_heading = OPTIONS)]
-    pub per_decade: usize,
+    /// Lowest frequency of the analysis grid, Hz [default: 1e-5]. For a two-arm design:
+    /// where the scan starts [default: 1e-8] (|L| must be below 1/2 there).
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true, help_heading = OPTIONS)]
+    pub f_min: Option<f64>,
+    /// Highest frequency of the analysis grid, Hz [default: 1e5]. Refused for a two-arm
+    /// design: its scan runs until a bound proves |L| < 1/2 for good, as the Nyquist count
+    /// needs.
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true, help_heading = OPTIONS)]
+    pub f_max: Option<f64>,
+    /// Points per decade of the base log grid (the grid is dense around every arm null)
+    /// [default: 200]. For a two-arm design: the scan's log steps per decade [default: 200].
+    #[arg(long, value_name = "N", help_heading = OPTIONS)]
+    pub per_decade: Option<usize>,
 }
 
-/// The analysis settings from the command line, validated.
+/// The grid settings from the command line, validated.
 fn settings(args: &Args) -> Result<MarginSettings, Error> {
     let mut s = MarginSettings::default();
+    let f_min = args.f_min.unwrap_or(s.grid.f_min);
+    let f_max = args.f_max.unwrap_or(s.grid.f_max);
     let ok = |x: f64| x.is_finite() && x > 0.0;
-    if !ok(args.f_min) || !ok(args.f_max) || args.f_min >= args.f_max {
+    if !ok(f_min) || !ok(f_max) || f_min >= f_max {
         return Err(Error::input(
             "--f-min/--f-max",
+            format!("need finite 0 < f_min < f_max, got f_min = {f_min}, f_max = {f_max}"),
+        ));
+    }
+    let per_decade = per_decade(args)?.unwrap_or(s.grid.points_per_decade);
+    s.grid.f_min = f_min;
+    s.grid.f_max = f_max;
+    s.grid.points_per_decade = per_decade;
+    Ok(s)
+}
+
+fn per_decade(args: &Args) -> Result<Option<usize>, Error> {
+    match args.per_decade {
+        Some(n) if !(1..=10_000).contains(&n) => Err(Error::input(
+            "--per-decade",
+            format!("need 1..=10000 points per decade, got {n}"),
+        )),
+        n => Ok(n),
+    }
+}
+
+/// The scan settings of a two-arm design from the command line: `--f-min` is where it
+/// starts, `--per-decade` its log steps; `--f-max` is refused.
+fn scan_settings(args: &Args) -> Result<ScanSettings, Error> {
+    let mut s = ScanSettings::default();
+    if let Some(f) = args.f_max {
+        return Err(Error::input(
+            "--f-max",
             format!(
-                "need finite 0 < f_min < f_max, got f_min = {}, f_max = {}",
-                args.f_min, args.f_max
+                "{f}: a two-arm design's scan has no upper end to set: it runs until a bound \
+                 on the loop's rational parts proves |L| < 1/2 at every higher frequency, \
+                 which the Nyquist count needs (drop --f-max)"
             ),
         ));
     }
-    if !(1..=10_000).contains(&args.per_decade) {
-        return Err(Error::input(
-            "--per-decade",
-            format!("need 1..=10000 points per decade, got {}", args.per_decade),
-        ));
+    if let Some(f) = args.f_min {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(Error::input(
+                "--f-min",
+                format!("need a finite frequency > 0 Hz, got {f}"),
+            ));
+        }
+        s.f_min = f;
     }
-    s.grid.f_min = args.f_min;
-    s.grid.f_max = args.f_max;
-    s.grid.points_per_decade = args.per_decade;
+    if let Some(n) = per_decade(args)? {
+        s.points_per_decade = n as f64;
+    }
     Ok(s)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // A requirements file is read before the analysis so that its errors come at once.
+    let requirements = args
+        .requirements
+        .as_deref()
+        .map(super::judge::load_file)
+        .transpose()?;
+    let design: armlock::run::DesignSource = args.design.as_str().into();
+    let (_, system) = armlock::run::resolve_design(&design, &args.set)?;
+    let scanned = system.needs_scan();
     let req = AnalyzeRequest {
-        design: args.design.as_str().into(),
+        design,
         overrides: args.set.clone(),
         doppler: if args.no_doppler {
             DopplerSource::None
         } else {
             DopplerSource::Shipped
         },
-        settings: settings(&args)?,
+        settings: if scanned {
+            MarginSettings::default()
+        } else {
+            settings(&args)?
+        },
+        scan: if scanned {
+            scan_settings(&args)?
+        } else {
+            ScanSettings::default()
+        },
+        requirements,
         out: Some(args.out.clone()),
         figures: true,
     };
-    // A requirements file is read before the analysis so that its errors come at once.
-    let file_req = args
-        .requirements
-        .as_deref()
-        .map(super::judge::load_file)
-        .transpose()?;
     // Two-arm and long-arm designs go through the null-aware scan, with a progress bar on a
     // terminal.
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -106,30 +160,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if args.json {
             println!("{}", t.json);
         } else {
-            print!("{}", t.analysis.text());
+            print!("{}", t.analysis.text(args.verbose));
             println!("wrote {}", args.out.display());
         }
-        return Ok(());
+        return super::judge::outcome(&t.analysis.requirements);
     }
     let r = armlock::run::analyze(&req)?;
-    let reqs = match file_req {
-        Some(q) => q,
-        None => super::judge::of_design(&r.system)?,
-    };
-    let mut json = r.json.clone();
-    let mut verdicts = None;
-    if !super::judge::is_empty(&reqs) {
-        let v = super::judge::verdicts(&r.analysis, &r.system, &reqs)?;
-        json = with_requirements(&json, &v)?;
-        let path = args.out.join("summary.json");
-        std::fs::write(&path, &json).map_err(|e| Error::io(&path, e))?;
-        verdicts = Some(v);
-    }
     if args.json {
-        println!("{json}");
-        return Ok(());
+        println!("{}", r.json);
+        return super::judge::outcome(&r.verdicts);
     }
-    print!("{}", brief_text(&r.analysis, verdicts.as_deref()));
+    print!("{}", brief_text(&r.analysis, &r.verdicts));
     if args.verbose {
         print!("{}", detail_text(&r.analysis));
     }
@@ -140,19 +181,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.verbose {
         println!("--verbose prints every crossing, the budget and the Doppler settings");
     }
-    Ok(())
-}
-
-/// summary.json's text with a `requirements` member (the verdicts) appended, the rest of the
-/// text unchanged byte for byte.
-fn with_requirements(json: &str, v: &[armlock::requirements::Verdict]) -> anyhow::Result<String> {
-    let body = json
-        .trim_end()
-        .strip_suffix('}')
-        .ok_or_else(|| Error::failed("summary.json does not end with an object"))?
-        .trim_end();
-    let list = serde_json::to_string_pretty(v)?.replace('\n', "\n  ");
-    Ok(format!("{body},\n  \"requirements\": {list}\n}}"))
+    super::judge::outcome(&r.verdicts)
 }
 
 /// Frequency with a sensible unit (4 decimals: the detail tables).
@@ -411,7 +440,7 @@ fn loop_section(out: &mut String, r: &LoopReport) {
 }
 
 /// The brief summary: the verdict first, then the margins, the requirements and the pulling.
-fn brief_text(a: &DesignAnalysis, verdicts: Option<&[armlock::requirements::Verdict]>) -> String {
+fn brief_text(a: &DesignAnalysis, verdicts: &[Verdict]) -> String {
     let mut out = String::new();
     let d = &a.delayed;
     let _ = writeln!(out, "design {} ({})", a.design, a.origin);
@@ -512,8 +541,8 @@ fn brief_text(a: &DesignAnalysis, verdicts: Option<&[armlock::requirements::Verd
             ),
         );
     }
-    if let Some(v) = verdicts {
-        out.push_str(&super::judge::text(v));
+    if !verdicts.is_empty() {
+        out.push_str(&armlock::requirements::verdict_lines(verdicts));
     }
     if let Some(e) = &a.econ {
         let em = &e.margins;

@@ -30,7 +30,8 @@ pub(crate) const JSON_HELP: &str =
 
 /// Exit codes and where to read more, under every command's help.
 pub(crate) const AFTER_HELP: &str = "Exit codes: 0 success, 1 a run that failed or diverged \
-     (partial output kept), 2 bad input, 130 interrupted. Conventions: docs/cli.md.";
+     (partial output kept), 2 bad input, 3 a requirement failed (analyze), 130 interrupted. \
+     Conventions: docs/cli.md.";
 
 /// Design and simulate arm-locking loops (GRACE-FO LRI, LISA-style links).
 #[derive(Parser, Debug)]
@@ -110,7 +111,8 @@ pub(crate) fn set_arg(s: &str) -> Result<(String, String), String> {
 }
 
 /// Runs the command line and returns the process exit code
-/// (0 success, 1 a run that failed, 2 bad input; 130 after Ctrl-C is exited directly).
+/// (0 success, 1 a run that failed, 2 bad input, 3 a requirement failed; 130 after Ctrl-C is
+/// exited directly).
 pub fn main() -> i32 {
     restore_sigpipe();
     let cli = match Cli::from_arg_matches(&command().get_matches()) {
@@ -149,8 +151,12 @@ fn restore_sigpipe() {
     }
 }
 
-/// Exit code for an error: bad input (2) if an [`armlock::Error`] in the chain says so.
+/// Exit code for an error: a failed requirement (3), bad input (2) if an [`armlock::Error`]
+/// in the chain says so, else 1.
 fn exit_code(e: &anyhow::Error) -> i32 {
+    if e.downcast_ref::<judge::RequirementsFailed>().is_some() {
+        return judge::REQUIREMENT_FAILED;
+    }
     e.chain()
         .find_map(|c| c.downcast_ref::<armlock::Error>())
         .map(|e| e.exit_code())

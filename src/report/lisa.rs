@@ -7,8 +7,7 @@ use crate::design::Design;
 use crate::plot::{Axis, Color, Figure, Legend, Panel, Series, Style};
 use crate::requirements::Curve;
 use crate::response::lisa::{
-    analyze_two_arm, mdal_budget, pulling_responses, time_response, Input, MdalNoise,
-    TwoArmAnalysis,
+    mdal_budget, pulling_responses, time_response, Input, MdalNoise, TwoArmAnalysis,
 };
 use crate::response::scan::ScanSettings;
 use crate::sensor::{AnySensor, Sensor};
@@ -93,7 +92,10 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
         use rayon::prelude::*;
         [&sys, &small, &sys_e, &small_e]
             .par_iter()
-            .map(|s| analyze_two_arm(s, &ScanSettings::default(), &|_, _| {}))
+            .map(|s| {
+                let req = &s.design.requirements;
+                crate::run::analyze::two_arm(s, &ScanSettings::default(), req, &|_, _| {})
+            })
             .collect::<Result<Vec<_>>>()?
     };
     let lp = sys.two_arm_loop()?;

@@ -100,6 +100,10 @@ pub struct DesignAnalysis {
     pub budget_dominant: Vec<(f64, String, f64)>,
     /// Doppler pulling estimates, filled by [`add_doppler`] (`analyze` does by default).
     pub doppler_pulling: Option<PullingReport>,
+    /// The round-trip Doppler ASD the budget's Doppler term used `(f, ASD)`, if any: the
+    /// judge evaluates the same budget between grid points.
+    #[serde(skip)]
+    pub doppler_asd: Option<(Vec<f64>, Vec<f64>)>,
     /// Settings used.
     pub settings: MarginSettings,
     /// armlock version.
@@ -253,6 +257,7 @@ pub fn add_doppler_of(
     let lp = sys.delayed_loop();
     let grid = frequency_grid(&settings.grid, &lp.nulls(settings.grid.f_max));
     a.budget = noise_budget(&lp, &inputs, &grid);
+    a.doppler_asd = inputs.doppler;
     a.budget_dominant = dominant_sources(&a.budget);
     Ok(())
 }
@@ -333,6 +338,7 @@ pub fn analyze_system(sys: &System, settings: &MarginSettings) -> DesignAnalysis
         budget,
         budget_dominant,
         doppler_pulling: None,
+        doppler_asd: None,
         settings: settings.clone(),
         version: crate::VERSION.to_string(),
     }

@@ -197,9 +197,27 @@ pub fn time_response(
     TimeResponse { t, y }
 }
 
+/// The refined worst margin of a locked-noise ASD against a curve over a band.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+pub struct BandMargin {
+    /// The band (Hz).
+    pub band_hz: [f64; 2],
+    /// Where the margin is smallest (Hz).
+    pub f: f64,
+    /// `curve(f) / locked_noise(f)` there (>= 1 passes).
+    pub margin: f64,
+    /// The locked noise there (Hz/sqrt(Hz)).
+    pub measured: f64,
+    /// The curve there (Hz/sqrt(Hz)).
+    pub limit: f64,
+    /// Samples taken before every sampled local minimum was refined.
+    pub samples: usize,
+}
+
 /// The analysis of a two-arm (or long single-arm) loop by the null-aware scan: what
 /// `armlock analyze` writes as `summary.json` for such designs (and reads back from it, bit
-/// for bit: serde_json's `float_roundtrip`).
+/// for bit: serde_json's `float_roundtrip`). Made by `run::analyze::two_arm`, which judges
+/// the requirements.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 pub struct TwoArmAnalysis {
     /// The design's name.
@@ -221,8 +239,11 @@ pub struct TwoArmAnalysis {
     /// Every crossing counted and summarised, the exact Nyquist verdict, amplification.
     pub scan: super::scan::ScanReport,
     /// The eq. 34 budget's margin against the TDI capability `(f, margin)` at 3 mHz and 1 Hz
-    /// (LISA.md section 4's noise levels).
+    /// (LISA.md section 4's noise levels): point values.
     pub tdi_margins: Vec<(f64, f64)>,
+    /// The refined worst TDI margin over the band of the design's `tdi-capability`
+    /// requirement (LISA.md's 0.1 mHz - 1 Hz if it states none).
+    pub tdi_worst: BandMargin,
     /// The design's requirements judged.
     pub requirements: Vec<crate::requirements::Verdict>,
     /// Scan settings used.
@@ -231,52 +252,45 @@ pub struct TwoArmAnalysis {
     pub version: String,
 }
 
-/// Scans `lp` (the system's loop) and judges `req`: the smallest phase margin over every
-/// crossing, the largest amplification, the lower UGF, the eq. 34 ASD against the curves.
-pub fn analyze_two_arm(
-    sys: &crate::system::System,
-    settings: &super::scan::ScanSettings,
-    progress: &dyn Fn(u64, u64),
-) -> crate::Result<TwoArmAnalysis> {
-    let lp = sys.two_arm_loop()?;
-    let scan = super::scan::scan(&lp, settings, progress)?;
-    let noise = MdalNoise::default();
-    let tdi_margins = [3e-3, 1.0]
-        .iter()
-        .map(|&f| (f, tdi_margin(&lp, &noise, f)))
-        .collect();
-    let asd = |f: f64| mdal_budget(&lp, &noise, f).total;
-    let sup = |f: f64| (1.0 + lp.open_loop(f)).norm();
-    let m = crate::requirements::Measured {
-        min_phase_margin_deg: scan.worst.first().map(|c| c.phase_margin_deg),
-        max_noise_amplification: Some(scan.max_amplification),
-        lower_ugf_hz: scan.lower_ugf.map(|c| c.f),
-        pulling_hz: None,
-        asd: Some(&asd),
-        suppression: Some(&sup),
-    };
-    let requirements = crate::requirements::judge(&sys.design.requirements, &m)?;
-    let a = lp.arms();
-    Ok(TwoArmAnalysis {
-        design: sys.design.name.clone(),
-        origin: sys.design.origin.clone(),
-        sensor: crate::sensor::Sensor::name(lp.sensor()).to_string(),
-        arms_one_way_s: [a.tau_13, a.tau_12],
-        tbar_s: a.tbar(),
-        two_dtau_s: 2.0 * a.dtau(),
-        loop_delay_s: lp.loop_delay(),
-        description: "L = G * P_k * exp(-s tau_loop), exact arm delays".to_string(),
-        scan,
-        tdi_margins,
-        requirements,
-        settings: settings.clone(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-    })
-}
-
 impl TwoArmAnalysis {
-    /// The terminal summary: verdict, UGFs, crossings, worst margins, amplification, gains.
-    pub fn text(&self) -> String {
+    /// The analysis of `sys`'s loop `lp` from its scan, with the judged `requirements` and
+    /// the refined worst TDI margin.
+    pub fn new(
+        sys: &crate::system::System,
+        lp: &TwoArmLoop,
+        scan: super::scan::ScanReport,
+        settings: &super::scan::ScanSettings,
+        requirements: Vec<crate::requirements::Verdict>,
+        tdi_worst: BandMargin,
+    ) -> TwoArmAnalysis {
+        let noise = MdalNoise::default();
+        let tdi_margins = [3e-3, 1.0]
+            .iter()
+            .map(|&f| (f, tdi_margin(lp, &noise, f)))
+            .collect();
+        let a = lp.arms();
+        TwoArmAnalysis {
+            design: sys.design.name.clone(),
+            origin: sys.design.origin.clone(),
+            sensor: crate::sensor::Sensor::name(lp.sensor()).to_string(),
+            arms_one_way_s: [a.tau_13, a.tau_12],
+            tbar_s: a.tbar(),
+            two_dtau_s: 2.0 * a.dtau(),
+            loop_delay_s: lp.loop_delay(),
+            description: "L = G * P_k * exp(-s tau_loop), exact arm delays".to_string(),
+            scan,
+            tdi_margins,
+            tdi_worst,
+            requirements,
+            settings: settings.clone(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+
+    /// The terminal summary: the verdict first, then UGFs, crossings, the lowest margins
+    /// (`verbose`: every one the scan kept, its `worst_k`), amplification, gains, TDI margins
+    /// and the requirements.
+    pub fn text(&self, verbose: bool) -> String {
         use std::fmt::Write;
         let s = &self.scan;
         let mut o = String::new();
@@ -295,7 +309,7 @@ impl TwoArmAnalysis {
         );
         let _ = writeln!(
             o,
-            "Nyquist (exact through every null): {} ({} clockwise encirclement(s) of -1)",
+            "verdict: {} (Nyquist, exact through every null: {} clockwise encirclement(s) of -1)",
             if s.stable { "STABLE" } else { "UNSTABLE" },
             s.encirclements
         );
@@ -311,9 +325,23 @@ impl TwoArmAnalysis {
             ugf(&s.lower_ugf),
             ugf(&s.upper_ugf)
         );
-        let _ = writeln!(o, "lowest phase margins:");
-        for c in s.worst.iter().take(5) {
-            let _ = writeln!(o, "  {:8.2} deg at {:.6e} Hz", c.phase_margin_deg, c.f);
+        let shown = if verbose { s.worst.len() } else { s.worst.len().min(5) };
+        let _ = writeln!(
+            o,
+            "lowest phase margins ({shown} of the {} lowest the scan keeps, of {} crossings{}):",
+            s.worst.len(),
+            s.crossings,
+            if verbose { "" } else { "; -v lists all kept" }
+        );
+        for c in s.worst.iter().take(shown) {
+            let _ = writeln!(
+                o,
+                "  {:8.2} deg at {:.6e} Hz ({}, arg L {:+.2} deg)",
+                c.phase_margin_deg,
+                c.f,
+                if c.rising { "rising" } else { "falling" },
+                c.arg_l_deg
+            );
         }
         let _ = writeln!(
             o,
@@ -342,17 +370,14 @@ impl TwoArmAnalysis {
         for (f, m) in &self.tdi_margins {
             let _ = writeln!(o, "margin against TDI capability at {f} Hz: {m:.3}");
         }
-        for v in &self.requirements {
-            let _ = writeln!(
-                o,
-                "requirement {}: {} (measured {:.4e}, limit {:.4e}, margin {:.3}{})",
-                v.name,
-                if v.pass { "PASS" } else { "FAIL" },
-                v.measured,
-                v.limit,
-                v.margin,
-                v.f.map_or(String::new(), |f| format!(" at {f:.3e} Hz"))
-            );
+        let w = &self.tdi_worst;
+        let _ = writeln!(
+            o,
+            "worst margin against TDI capability over {:e}-{:e} Hz: {:.3} at {:.6e} Hz (refined)",
+            w.band_hz[0], w.band_hz[1], w.margin, w.f
+        );
+        if !self.requirements.is_empty() {
+            o.push_str(&crate::requirements::verdict_lines(&self.requirements));
         }
         o
     }

@@ -2,7 +2,10 @@
 //! pulling (`summary.json`'s content), and optionally its tables and figures.
 
 use super::{resolve_design, DesignSource, DopplerSource};
+use crate::requirements::{Requirements, Verdict};
 use crate::response::analysis::{add_doppler_of, analyze_system};
+use crate::response::scan::ScanSettings;
+use crate::verdict::{judge, Analysed};
 use crate::response::figures::{bode_figure, budget_figure, nyquist_figure};
 use crate::response::{db, frequency_grid, DesignAnalysis, Loop, MarginSettings, NoiseBudget};
 use crate::system::System;
@@ -20,8 +23,12 @@ pub struct AnalyzeRequest {
     /// The Doppler for the pulling estimates and the budget's Doppler term
     /// ([`DopplerSource::None`] skips both).
     pub doppler: DopplerSource,
-    /// Grid and margin settings.
+    /// Grid and margin settings (single-arm designs).
     pub settings: MarginSettings,
+    /// Scan settings (designs [`System::needs_scan`] picks: two arms, a sensor, a long arm).
+    pub scan: ScanSettings,
+    /// The requirements to judge; `None`: the design's own `[requirements]` (if any).
+    pub requirements: Option<Requirements>,
     /// Where to write `summary.json`, `response*.csv`, `budget.csv` (and the figures);
     /// `None` writes nothing.
     pub out: Option<PathBuf>,
@@ -37,6 +44,8 @@ impl Default for AnalyzeRequest {
             overrides: Vec::new(),
             doppler: DopplerSource::Shipped,
             settings: MarginSettings::default(),
+            scan: ScanSettings::default(),
+            requirements: None,
             out: Some(PathBuf::from("armlock-analyze")),
             figures: true,
         }
@@ -50,13 +59,22 @@ pub struct AnalyzeResult {
     pub system: System,
     /// The analysis (serialised as `summary.json`).
     pub analysis: DesignAnalysis,
-    /// `summary.json`'s text.
+    /// `summary.json`'s text (with a `requirements` member when any were judged).
     pub json: String,
+    /// Every requirement judged ([`crate::verdict::judge`]); empty if there were none.
+    pub verdicts: Vec<Verdict>,
     /// The files written (empty without `out`).
     pub files: Vec<PathBuf>,
 }
 
-/// Analyses a request's design and writes its outputs.
+/// The requirements `req` asks to judge: its own, else the design's.
+fn requirements_of<'a>(req: &'a AnalyzeRequest, system: &'a System) -> &'a Requirements {
+    req.requirements
+        .as_ref()
+        .unwrap_or(&system.design.requirements)
+}
+
+/// Analyses a request's design, judges its requirements and writes its outputs.
 pub fn analyze(req: &AnalyzeRequest) -> Result<AnalyzeResult> {
     let g = &req.settings.grid;
     let ok = |x: f64| x.is_finite() && x > 0.0;
@@ -88,8 +106,16 @@ pub fn analyze(req: &AnalyzeRequest) -> Result<AnalyzeResult> {
             }
         }
     }
-    let json = serde_json::to_string_pretty(&a)
+    let mut json = serde_json::to_string_pretty(&a)
         .map_err(|e| Error::failed(format!("serialising summary.json: {e}")))?;
+    let reqs = requirements_of(req, &system);
+    let verdicts = if reqs.is_empty() {
+        Vec::new()
+    } else {
+        let v = judge(&system, reqs, Analysed::of_design(&a))?;
+        json = with_requirements(&json, &v)?;
+        v
+    };
     let files = match &req.out {
         Some(out) => write_outputs(&system, &a, &json, settings, out, req.figures)?,
         None => Vec::new(),
@@ -98,8 +124,23 @@ pub fn analyze(req: &AnalyzeRequest) -> Result<AnalyzeResult> {
         system,
         analysis: a,
         json,
+        verdicts,
         files,
     })
+}
+
+/// summary.json's text with a `requirements` member (the verdicts) appended, the rest of the
+/// text unchanged byte for byte (a design analysed without requirements keeps its bytes).
+fn with_requirements(json: &str, v: &[Verdict]) -> Result<String> {
+    let body = json
+        .trim_end()
+        .strip_suffix('}')
+        .ok_or_else(|| Error::failed("summary.json does not end with an object"))?
+        .trim_end();
+    let list = serde_json::to_string_pretty(v)
+        .map_err(|e| Error::failed(format!("serialising the verdicts: {e}")))?
+        .replace('\n', "\n  ");
+    Ok(format!("{body},\n  \"requirements\": {list}\n}}"))
 }
 
 fn write_outputs(
@@ -220,11 +261,39 @@ pub struct TwoArmResult {
     pub files: Vec<PathBuf>,
 }
 
+/// Scans `sys`'s loop (every crossing, the exact Nyquist count, the largest amplification),
+/// judges `req` on the scan ([`crate::verdict::judge`]) and refines the worst TDI margin over
+/// the band of the design's `tdi-capability` requirement (LISA.md's 0.1 mHz - 1 Hz without
+/// one). `progress(done, total)` is called as the scan walks.
+pub fn two_arm(
+    sys: &System,
+    settings: &ScanSettings,
+    req: &Requirements,
+    progress: &dyn Fn(u64, u64),
+) -> Result<crate::response::lisa::TwoArmAnalysis> {
+    let lp = sys.two_arm_loop()?;
+    let scan = crate::response::scan::scan(&lp, settings, progress)?;
+    let verdicts = judge(sys, req, Analysed::Scan(&scan))?;
+    let tdi = req
+        .curves
+        .iter()
+        .find(|c| c.preset.as_deref() == Some("tdi-capability"))
+        .map_or([1e-4, 1.0], |c| c.band_hz);
+    let worst = crate::verdict::worst_curve_margin(
+        sys,
+        &crate::requirements::Curve::tdi_capability(tdi),
+    )?;
+    Ok(crate::response::lisa::TwoArmAnalysis::new(
+        sys, &lp, scan, settings, verdicts, worst,
+    ))
+}
+
 /// The null-aware scan analysis of `req`'s design if it needs one
-/// ([`System::needs_scan`]: two arms, a sensor, a long arm), else `None` (use [`analyze`]).
-/// `progress(done, total)` is called as the scan walks. The Doppler and grid settings of
-/// `req` do not apply; `summary.json` (with each requirement's PASS/FAIL) is written to
-/// `req.out`, and with `req.figures` the `loop` and `budget` figures (SVG and PNG).
+/// ([`System::needs_scan`]: two arms, a sensor, a long arm), else `None` (use [`analyze`]):
+/// [`two_arm`] with `req.scan` and `req.requirements` (else the design's own). The Doppler
+/// and grid settings of `req` do not apply; `summary.json` (with each requirement's
+/// verdict) is written to `req.out`, and with `req.figures` the `loop` and `budget` figures
+/// (SVG and PNG).
 pub fn analyze_two_arm(
     req: &AnalyzeRequest,
     progress: &dyn Fn(u64, u64),
@@ -233,19 +302,18 @@ pub fn analyze_two_arm(
     if !system.needs_scan() {
         return Ok(None);
     }
-    let settings = crate::response::scan::ScanSettings::default();
-    let a = crate::response::lisa::analyze_two_arm(&system, &settings, progress)?;
+    let a = two_arm(&system, &req.scan, requirements_of(req, &system), progress)?;
     let json = serde_json::to_string_pretty(&a)
         .map_err(|e| Error::failed(format!("serialising summary.json: {e}")))?;
     let mut files = Vec::new();
     if let Some(out) = &req.out {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         if req.figures {
-            // |L|, |1/(1+L)| and the eq. 34 budget against the design's requirements.
+            // |L|, |1/(1+L)| and the eq. 34 budget against the requirements judged.
             let lp = system.two_arm_loop()?;
             let figs = crate::response::lisa_figures::two_arm_figures(
                 &lp,
-                &system.design.requirements,
+                requirements_of(req, &system),
                 system.name(),
             )?;
             for (stem, fig) in figs {

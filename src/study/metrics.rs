@@ -18,6 +18,8 @@
 //! holds 10^5 nulls).
 
 use crate::design::Design;
+use crate::requirements::{Requirements, Verdict};
+use crate::verdict::{judge, Analysed, GridMeasures};
 use crate::link::DopplerSeries;
 use crate::response::grid::logspace;
 use crate::response::margins::{grid_values, margins_on_values};
@@ -233,8 +235,19 @@ pub fn design_metrics(d: &Design, s: &MetricSettings) -> Metrics {
 /// The metrics of a system's delayed loop (for a two-arm or long-arm design, of its scanned
 /// loop: [`scan_metrics`]).
 pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
+    metrics_judged(sys, s, &Requirements::default()).0
+}
+
+/// [`metrics`] and `req` judged on the same analysis by the one judge
+/// ([`crate::verdict::judge`]; `Err` if it refused a requirement). A point that failed
+/// before anything was measured (an invalid system) gives no verdicts.
+pub fn metrics_judged(
+    sys: &System,
+    s: &MetricSettings,
+    req: &Requirements,
+) -> (Metrics, Result<Vec<Verdict>>) {
     if sys.needs_scan() {
-        return scan_metrics(sys, s);
+        return scan_metrics_judged(sys, s, req);
     }
     let lp = sys.delayed_loop();
     let (grid, nulls) = metric_grid(&lp, s.points_per_decade);
@@ -260,7 +273,8 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
     out.min_suppression_db = Some(sdb);
     out.min_suppression_hz = Some(fs);
     out.pulling_hz = s.pulling.as_ref().map(|p| p.pulling(&lp));
-    match nyquist_on_values(&lp, &grid, &ls) {
+    let nyquist = nyquist_on_values(&lp, &grid, &ls);
+    match &nyquist {
         Ok(v) => {
             out.stable = Some(v.stable);
             if !v.stable {
@@ -278,7 +292,33 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
             out.message = e.to_string();
         }
     }
-    out
+    let refused = nyquist.as_ref().err().map(|e| e.to_string());
+    let verdicts = judge_if_any(sys, req, || {
+        Analysed::Grid(GridMeasures {
+            margins: &m,
+            nyquist: match (&nyquist, &refused) {
+                (Ok(v), _) => Ok(v.stable),
+                (Err(_), Some(e)) => Err(e.as_str()),
+                (Err(_), None) => Err("Nyquist refused"),
+            },
+            pulling_hz: out.pulling_hz,
+            doppler_asd: None,
+        })
+    });
+    (out, verdicts)
+}
+
+/// The judge on `a()`, or no verdicts without requirements (nothing is built then).
+fn judge_if_any<'a>(
+    sys: &System,
+    req: &Requirements,
+    a: impl FnOnce() -> Analysed<'a>,
+) -> Result<Vec<Verdict>> {
+    if req.is_empty() {
+        Ok(Vec::new())
+    } else {
+        judge(sys, req, a())
+    }
 }
 
 /// The metrics of a design `analyze` scans: the loop `G P_k exp(-s tau_loop)` of its arms and
@@ -286,14 +326,28 @@ pub fn metrics(sys: &System, s: &MetricSettings) -> Metrics {
 /// carries `analyze`'s crossings, margins, amplification and verdict. `nulls_bridged`,
 /// `pulling_hz` and the growing pole are left empty (see the module documentation).
 pub fn scan_metrics(sys: &System, s: &MetricSettings) -> Metrics {
+    scan_metrics_judged(sys, s, &Requirements::default()).0
+}
+
+fn scan_metrics_judged(
+    sys: &System,
+    s: &MetricSettings,
+    req: &Requirements,
+) -> (Metrics, Result<Vec<Verdict>>) {
     use crate::response::scan::{scan, ScanSettings};
+    let band = s.band;
     let lp = match sys.two_arm_loop() {
         Ok(lp) => lp,
-        Err(e) => return Metrics::failed(Status::Invalid, e.to_string()),
+        Err(e) => return (Metrics::failed(Status::Invalid, e.to_string()), Ok(Vec::new())),
     };
     let r = match scan(&lp, &ScanSettings::default(), &|_, _| {}) {
         Ok(r) => r,
-        Err(e) => return Metrics::failed(Status::Undecided, e.to_string()),
+        Err(e) => {
+            return (
+                Metrics::failed(Status::Undecided, e.to_string()),
+                Ok(Vec::new()),
+            )
+        }
     };
     let mut out = Metrics::failed(Status::Ok, "");
     out.stable = Some(r.stable);
@@ -305,14 +359,15 @@ pub fn scan_metrics(sys: &System, s: &MetricSettings) -> Metrics {
     out.crossings = usize::try_from(r.crossings).ok();
     out.max_enhancement_db = Some(db(r.max_amplification));
     out.max_enhancement_hz = Some(r.max_amplification_f);
-    let (fs, sdb) = min_suppression(|f| lp.open_loop(f), s.band);
+    let (fs, sdb) = min_suppression(|f| lp.open_loop(f), band);
     out.min_suppression_db = Some(sdb);
     out.min_suppression_hz = Some(fs);
     if !r.stable {
         out.status = Status::Unstable;
         out.message = format!("Nyquist: {} encirclements of -1", r.encirclements);
     }
-    out
+    let verdicts = judge_if_any(sys, req, || Analysed::Scan(&r));
+    (out, verdicts)
 }
 
 /// The sweep grid: log-spaced from 1e-5 to 1e5 Hz, plus points around every arm null below

@@ -12,8 +12,8 @@
 //! start order.
 
 use crate::design::{Design, Override};
-use crate::requirements::{judge_metrics, Requirements, Verdict};
-use crate::study::metrics::{metrics, MetricSettings, Metrics, Status};
+use crate::requirements::{Requirements, Verdict};
+use crate::study::metrics::{metrics_judged, MetricSettings, Metrics, Status};
 use crate::system::System;
 use crate::{Error, Result};
 use rand::{RngExt, SeedableRng};
@@ -277,6 +277,17 @@ pub struct Tuned {
     pub evaluations: usize,
 }
 
+/// A failed verdict's share of the violation: `-ln margin` for a margin short of 1; 10 for
+/// a failure without one (a missing measurement, or a loop that is not stable, whose
+/// steady-state verdicts fail whatever their margin).
+fn violation_of(v: &Verdict) -> f64 {
+    if v.margin > 0.0 && v.margin < 1.0 {
+        (-v.margin.ln()).max(1e-12)
+    } else {
+        10.0
+    }
+}
+
 impl Problem {
     /// The `--set` overrides of values `x`.
     pub fn overrides(&self, x: &[f64]) -> Vec<Override> {
@@ -304,24 +315,14 @@ impl Problem {
             Ok(s) => s,
             Err(e) => return fail(Metrics::failed(Status::Invalid, e.to_string())),
         };
-        let m = metrics(&sys, &self.settings);
-        let lp = sys.delayed_loop();
-        let budget = (!self.requirements.curves.is_empty()).then(|| sys.budget_inputs());
-        let verdicts = match judge_metrics(&self.requirements, &m, &lp, budget.as_ref()) {
+        // The one judge on the same analysis as the metrics.
+        let (m, verdicts) = metrics_judged(&sys, &self.settings, &self.requirements);
+        let verdicts = match verdicts {
             Ok(v) => v,
             Err(e) => return fail(Metrics::failed(Status::Failed, e.to_string())),
         };
-        let violation = verdicts
-            .iter()
-            .filter(|v| !v.pass)
-            .map(|v| {
-                if v.margin > 0.0 && v.margin.is_finite() {
-                    (-v.margin.ln()).max(1e-12)
-                } else {
-                    10.0
-                }
-            })
-            .sum();
+        let lp = sys.delayed_loop();
+        let violation = verdicts.iter().filter(|v| !v.pass).map(violation_of).sum();
         let objective = match self.objective {
             Objective::LockedNoise(lo, hi) => {
                 -worst_locked_noise(&lp, &sys.budget_inputs(), (lo, hi)).0
