@@ -2,7 +2,8 @@
 //! Issue 11's target: `armlock analyze --design lisa-mdal` under 10 s and 500 MB.
 
 use armlock::design::Design;
-use armlock::response::lisa::{analyze_two_arm, mdal_budget, pulling_responses, MdalNoise};
+use armlock::response::lisa::{mdal_budget, pulling_responses, MdalNoise};
+use armlock::run::analyze::two_arm;
 use armlock::response::orbit_pulling::{orbit_pulling, shipped_orbits, ErrorModel};
 use armlock::response::scan::ScanSettings;
 use armlock::system::System;
@@ -23,7 +24,7 @@ fn sys(name: &str) -> System {
 fn analyze_lisa_mdal(b: Bencher) {
     let s = sys("lisa-mdal");
     let set = ScanSettings::default();
-    b.bench(|| analyze_two_arm(black_box(&s), &set, &|_, _| {}).unwrap());
+    b.bench(|| two_arm(black_box(&s), &set, &s.design.requirements, &|_, _| {}).unwrap());
 }
 
 /// The eq. 34 budget at one frequency.

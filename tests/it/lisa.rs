@@ -285,7 +285,7 @@ fn lisa_mdal_analysis_judges_its_requirements() {
     // A loop with a worst phase margin of a degree or two and encirclements is the finding
     // round 1 confirmed by a closed-loop pole (tests/it/lisa_core.rs): the verdict agrees.
     assert_eq!(a.scan.stable, a.scan.encirclements == 0);
-    assert!(a.text().contains("UNSTABLE") != a.scan.stable);
+    assert!(a.text(false).contains("UNSTABLE") != a.scan.stable);
 }
 
 #[test]

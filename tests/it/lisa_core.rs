@@ -5,7 +5,7 @@
 
 use armlock::design::Design;
 use armlock::lti::Lti;
-use armlock::requirements::{judge, Curve, Measured, Requirements};
+use armlock::requirements::{Curve, Requirements, ResolvedCurve};
 use armlock::response::lisa::{
     mdal_budget, pulling_responses, tdi_margin, time_response, Input, MdalNoise,
 };
@@ -395,7 +395,7 @@ fn lisa_mdal_scan() {
 // ---------------------------------------------------------------- requirements
 
 #[test]
-fn requirements_parse_judge_and_name_bad_keys() {
+fn requirements_parse_and_name_bad_keys() {
     let text = r#"
 [requirements]
 min_phase_margin_deg = 30.0
@@ -418,39 +418,9 @@ band_hz = [1e-4, 1.0]
     assert!(
         (tdi.at(3e-3) - 600.0).abs() < 1e-9 && (pre.at(3e-3) - 30.0 * 2f64.sqrt()).abs() < 1e-9
     );
-    // A measured ASD at 1/4 of the prestabilisation curve: margin 4 against it, and against
-    // the TDI curve the smallest ratio of the two closed forms over the band.
-    let asd = |f: f64| pre.at(f) / 4.0;
-    let m = Measured {
-        min_phase_margin_deg: Some(25.0),
-        max_noise_amplification: Some(2.0),
-        lower_ugf_hz: Some(4.8e-6),
-        pulling_hz: None,
-        asd: Some(&asd),
-        suppression: None,
-    };
-    let v = judge(&r, &m).unwrap();
-    let get = |n: &str| v.iter().find(|x| x.name == n).unwrap().clone();
-    assert!(
-        !get("min_phase_margin_deg").pass
-            && (get("min_phase_margin_deg").margin - 25.0 / 30.0).abs() < 1e-12
-    );
-    assert!(
-        get("max_noise_amplification").pass
-            && (get("max_noise_amplification").margin - 2.5).abs() < 1e-12
-    );
-    assert!(get("lower_ugf_hz").pass && (get("lower_ugf_hz").margin - 1e-5 / 4.8e-6).abs() < 1e-9);
-    assert!((get("prestab-by-hand").margin - 4.0).abs() < 1e-9);
-    let t = get("tdi-capability");
-    let want = (0..=400)
-        .map(|i| 1e-4 * 1e4f64.powf(i as f64 / 400.0))
-        .map(|f| tdi.at(f) / asd(f))
-        .fold(f64::INFINITY, f64::min);
-    assert!(
-        t.pass && (t.margin - want).abs() < 1e-9 * want,
-        "{} vs {want}",
-        t.margin
-    );
+    // Judging them on a design's loop is tests/it/verdicts.rs.
+    assert_eq!(r.count(), 5);
+    assert_eq!(r.curves[1].resolve("c").unwrap(), ResolvedCurve { name: "prestab-by-hand".into(), ..pre });
 
     let bad = "[requirements]\nmin_phase_margin = 30.0\n";
     let e = Requirements::from_toml_str(bad, "x.toml")

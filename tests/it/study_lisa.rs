@@ -5,7 +5,6 @@
 
 use armlock::design::Design;
 use armlock::response::db;
-use armlock::response::lisa::analyze_two_arm;
 use armlock::response::scan::ScanSettings;
 use armlock::study::metrics::{design_metrics, MetricSettings, Status};
 use armlock::system::System;
@@ -27,7 +26,13 @@ fn a_sweep_row_of_a_two_arm_design_is_the_scan_of_analyze() {
     let d = short_arms(0.53);
     let m = design_metrics(&d, &MetricSettings::without_pulling());
     let sys = System::from_design(&d).unwrap();
-    let a = analyze_two_arm(&sys, &ScanSettings::default(), &|_, _| {}).unwrap();
+    let a = armlock::run::analyze::two_arm(
+        &sys,
+        &ScanSettings::default(),
+        &sys.design.requirements,
+        &|_, _| {},
+    )
+    .unwrap();
     let s = &a.scan;
     assert!(
         s.crossings > 1000,

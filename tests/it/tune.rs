@@ -3,8 +3,8 @@
 //! requirement file (computed here, not typed).
 
 use armlock::design::Design;
-use armlock::requirements::{judge_metrics, Requirements};
-use armlock::study::metrics::{design_metrics, metrics, MetricSettings};
+use armlock::requirements::Requirements;
+use armlock::study::metrics::{metrics_judged, MetricSettings};
 use armlock::study::tune::{tune, tuned_text, Free, Objective, Problem};
 use armlock::system::System;
 
@@ -96,9 +96,9 @@ fn constraints_hold_and_match_a_brute_force_scan() {
         let e = d
             .with_overrides(&[("stages.G0.k".into(), format!("{k}"))])
             .unwrap();
-        let m = design_metrics(&e, &s);
         let sys = System::from_design(&e).unwrap();
-        let v = judge_metrics(&r, &m, &sys.delayed_loop(), None).unwrap();
+        let (m, v) = metrics_judged(&sys, &s, &r);
+        let v = v.unwrap();
         if v.iter().all(|v| v.pass) {
             best = best.max(m.min_suppression_db.unwrap());
         }
@@ -182,9 +182,8 @@ fn shipped_preset_meets_its_requirement_file() {
     let r = Requirements::from_toml_str(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
     let d = Design::load("grace-fo-tuned").unwrap();
     let sys = System::from_design(&d).unwrap();
-    let m = metrics(&sys, &MetricSettings::with_shipped_day().unwrap());
-    let b = sys.budget_inputs();
-    let v = judge_metrics(&r, &m, &sys.delayed_loop(), Some(&b)).unwrap();
+    let (_, v) = metrics_judged(&sys, &MetricSettings::with_shipped_day().unwrap(), &r);
+    let v = v.unwrap();
     // docs/tuning.md: the locked-noise claim at 1 Hz conflicts with the lower-UGF, phase-margin
     // and enhancement claims together (Pareto front there); every other claim must hold.
     let failed: Vec<_> = v

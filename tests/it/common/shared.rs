@@ -20,7 +20,7 @@ pub fn system(name: &str) -> System {
 /// A design's scan analysis with the default settings: the one the LISA study report
 /// (`reproduce --study lisa-mdal`, [`lisa_study`]) wrote into its `summary.json` and which
 /// reads back bit for bit. The study scans lisa-mdal and lisa-mdal-e with
-/// `ScanSettings::default()` through the same `response::lisa::analyze_two_arm` anyway, so
+/// `ScanSettings::default()` through the same `run::analyze::two_arm` anyway, so
 /// the tests that read these analyses add no scan of their own (each is 6-8 s of CPU).
 pub fn analysis(name: &str) -> &'static TwoArmAnalysis {
     static CELL: OnceLock<Vec<TwoArmAnalysis>> = OnceLock::new();
