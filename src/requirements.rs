@@ -274,6 +274,22 @@ impl Requirements {
         self.count() == 0
     }
 
+    /// The `[requirements]` table of a TOML file (`analyze --requirements FILE`, the Python
+    /// `requirements=`): an error naming the file if it has none or an empty one.
+    pub fn load(path: &std::path::Path) -> Result<Requirements> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let origin = path.display().to_string();
+        let r = Requirements::from_toml_str(&text, &origin)?;
+        if r.is_empty() {
+            return Err(Error::input(
+                origin,
+                "no [requirements] table (or an empty one): expected e.g. `[requirements]` \
+                 with `min_phase_margin_deg = 30.0`",
+            ));
+        }
+        Ok(r)
+    }
+
     /// Reads the `[requirements]` table of a TOML document (`origin` names it in errors;
     /// an absent table is no requirements). Syntax and type errors give `origin:line:column`
     /// and toml's message with the key; values are then checked by key.

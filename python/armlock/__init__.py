@@ -38,6 +38,7 @@ __all__ = [
     "RunError",
     "analyze",
     "asd",
+    "judge",
     "doppler",
     "presets",
     "simulate",
@@ -178,6 +179,13 @@ class Analysis:
         """Doppler pulling estimates (paper eq. 3), if the analysis included the Doppler."""
         return self._summary["doppler_pulling"]
 
+    @property
+    def requirements(self) -> List[Dict[str, Any]]:
+        """The verdicts of the requirements judged (``analyze --json``'s ``requirements``:
+        ``name``, ``key``, ``pass``, ``measured``, ``limit``, ``margin``, ``f``, ``note``);
+        empty if none were stated."""
+        return self._summary.get("requirements", [])
+
     def to_dict(self) -> Dict[str, Any]:
         """The analysis as plain data: the content of ``armlock analyze``'s summary.json."""
         import copy
@@ -198,6 +206,7 @@ def analyze(
     f_min: float = 1e-5,
     f_max: float = 1e5,
     per_decade: int = 200,
+    requirements: Optional[PathLike] = None,
 ) -> Analysis:
     """Analyse a design in the frequency domain with the exact delay (as ``armlock analyze``).
 
@@ -205,13 +214,41 @@ def analyze(
     (``f_min``..``f_max``, ``per_decade`` points per decade, dense around the arm's nulls).
     The margins, the Nyquist verdict and the budget always use the analysis grid.
     ``doppler=False`` skips the Doppler pulling and the budget's Doppler term (as
-    ``--no-doppler``).
+    ``--no-doppler``). ``requirements`` is a TOML file whose ``[requirements]`` table is
+    judged (as ``--requirements``; default: the design's own table): see
+    :attr:`Analysis.requirements`.
     """
     fa = None if f is None else np.ascontiguousarray(f, dtype=np.float64).ravel()
     raw = _armlock.analyze(
-        design, fa, doppler=doppler, f_min=f_min, f_max=f_max, per_decade=per_decade
+        design,
+        fa,
+        doppler=doppler,
+        f_min=f_min,
+        f_max=f_max,
+        per_decade=per_decade,
+        requirements=None if requirements is None else os.fspath(requirements),
     )
     return Analysis(raw)
+
+
+def judge(
+    design: DesignLike = "grace-fo",
+    requirements: Optional[PathLike] = None,
+    *,
+    doppler: bool = True,
+) -> List[Dict[str, Any]]:
+    """The verdicts of a design's requirements, one dict per requirement, as
+    ``armlock analyze --json`` lists them under ``requirements``: the file's
+    ``[requirements]`` table (default: the design's own), judged on the analysis
+    ``armlock analyze`` makes of any design (the grid for one arm, the null-aware scan for
+    two arms). ``pass`` says whether it is met; a measurement that does not exist is
+    ``None`` with the reason in ``note``.
+    """
+    return _armlock.judge(
+        design,
+        None if requirements is None else os.fspath(requirements),
+        doppler=doppler,
+    )
 
 
 class Run:

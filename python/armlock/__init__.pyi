@@ -23,6 +23,7 @@ __all__ = [
     "analyze",
     "asd",
     "doppler",
+    "judge",
     "presets",
     "simulate",
     "__version__",
@@ -81,6 +82,8 @@ class Analysis:
     def econ_report(self) -> Optional[Dict[str, Any]]: ...
     @property
     def doppler_pulling(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def requirements(self) -> List[Dict[str, Any]]: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
 def analyze(
@@ -91,7 +94,14 @@ def analyze(
     f_min: float = 1e-5,
     f_max: float = 1e5,
     per_decade: int = 200,
+    requirements: Optional[_Path] = None,
 ) -> Analysis: ...
+def judge(
+    design: _DesignLike = "grace-fo",
+    requirements: Optional[_Path] = None,
+    *,
+    doppler: bool = True,
+) -> List[Dict[str, Any]]: ...
 
 class Run:
     def __init__(self, raw: Dict[str, Any]) -> None: ...

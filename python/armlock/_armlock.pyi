@@ -65,7 +65,14 @@ def analyze(
     f_min: float = 1e-5,
     f_max: float = 1e5,
     per_decade: int = 200,
+    requirements: Optional[str] = None,
 ) -> Dict[str, Any]: ...
+def judge(
+    design: Union[Design, str, os.PathLike[str]],
+    requirements: Optional[str] = None,
+    *,
+    doppler: bool = True,
+) -> List[Dict[str, Any]]: ...
 def simulate(
     design: Union[Design, str, os.PathLike[str]],
     model: str = "econ",

@@ -3,7 +3,9 @@
 use crate::design::design_arg;
 use crate::errors::{input, json_to_py, IntoPy};
 use armlock::response::{frequency_grid, Loop, MarginSettings, NoiseBudget};
+use armlock::requirements::Requirements;
 use armlock::run::{AnalyzeRequest, AnalyzeResult, DesignSource, DopplerSource};
+use std::path::PathBuf;
 use num_complex::Complex64;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -79,7 +81,8 @@ fn budget_dict<'py>(py: Python<'py>, b: &NoiseBudget) -> PyResult<Bound<'py, PyD
 /// responses of the delayed loop on `f` (default: the analysis grid, dense around the
 /// arm's nulls), those of the economized loop (if any) and the noise budget.
 #[pyfunction]
-#[pyo3(signature = (design, f = None, *, doppler = true, f_min = 1e-5, f_max = 1e5, per_decade = 200))]
+#[pyo3(signature = (design, f = None, *, doppler = true, f_min = 1e-5, f_max = 1e5, per_decade = 200, requirements = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn analyze<'py>(
     py: Python<'py>,
     design: &Bound<'py, PyAny>,
@@ -88,8 +91,13 @@ pub fn analyze<'py>(
     f_min: f64,
     f_max: f64,
     per_decade: usize,
+    requirements: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let design = design_arg(design)?;
+    let requirements = requirements
+        .map(|p| Requirements::load(&p))
+        .transpose()
+        .py_err()?;
     let settings = settings(f_min, f_max, per_decade)?;
     let f_user: Option<Vec<f64>> = match &f {
         Some(a) => {
@@ -113,8 +121,10 @@ pub fn analyze<'py>(
             DopplerSource::None
         },
         settings,
+        requirements,
         out: None,
         figures: false,
+        ..AnalyzeRequest::default()
     };
     type Out = (
         AnalyzeResult,
@@ -150,4 +160,46 @@ pub fn analyze<'py>(
     }
     out.set_item("budget", budget_dict(py, &r.analysis.budget)?)?;
     Ok(out)
+}
+
+/// The verdicts of `design`'s requirements (those of the file `requirements`, else the
+/// design's own `[requirements]`), judged by the library's one judge on the analysis
+/// `armlock analyze` makes (the grid for one arm, the null-aware scan for two arms, default
+/// settings): the list `analyze --json` writes as its `requirements` member.
+#[pyfunction]
+#[pyo3(signature = (design, requirements = None, *, doppler = true))]
+pub fn judge<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    requirements: Option<PathBuf>,
+    doppler: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let design = design_arg(design)?;
+    let requirements = requirements
+        .map(|p| Requirements::load(&p))
+        .transpose()
+        .py_err()?;
+    let req = AnalyzeRequest {
+        design: DesignSource::Given(Box::new(design)),
+        doppler: if doppler {
+            DopplerSource::Shipped
+        } else {
+            DopplerSource::None
+        },
+        requirements,
+        out: None,
+        figures: false,
+        ..AnalyzeRequest::default()
+    };
+    let json = py
+        .detach(|| -> armlock::Result<String> {
+            let v = match armlock::run::analyze::analyze_two_arm(&req, &|_, _| {})? {
+                Some(t) => t.analysis.requirements,
+                None => armlock::run::analyze(&req)?.verdicts,
+            };
+            serde_json::to_string(&v)
+                .map_err(|e| armlock::Error::failed(format!("serialising the verdicts: {e}")))
+        })
+        .py_err()?;
+    json_to_py(py, &json)
 }

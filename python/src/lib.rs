@@ -5,7 +5,7 @@
 //! (`python/armlock/__init__.py`) wraps these functions in python-style classes.
 //!
 //! Modules: [`errors`] (exceptions), [`design`] (the `Design` class), [`analysis`]
-//! (`analyze`), [`run`] (`simulate`, `load_run`), [`spectral`] (`asd`), [`doppler`].
+//! (`analyze`, `judge`), [`run`] (`simulate`, `load_run`), [`spectral`] (`asd`), [`doppler`].
 
 pub mod analysis;
 pub mod design;
@@ -26,6 +26,7 @@ fn _armlock(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<design::Design>()?;
     m.add_function(wrap_pyfunction!(design::presets, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::judge, m)?)?;
     m.add_function(wrap_pyfunction!(run::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run::load_run, m)?)?;
     m.add_function(wrap_pyfunction!(spectral::asd, m)?)?;

@@ -153,7 +153,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             eprint!("\rscanning: {:3}%", 100 * done / total);
         }
     };
-    if let Some(t) = armlock::run::analyze::analyze_two_arm(&req, &bar)? {
+    // The scan's own start is the user's --f-min.
+    let two_arm = armlock::run::analyze::analyze_two_arm(&req, &bar).map_err(|e| match e {
+        Error::Input { origin, message } if origin == "scan.f_min" => {
+            Error::input("--f-min", message)
+        }
+        e => e,
+    })?;
+    if let Some(t) = two_arm {
         if tty {
             eprintln!();
         }

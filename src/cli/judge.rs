@@ -2,7 +2,7 @@
 //! the library's `armlock::verdict::judge`), and the exit code of a failed requirement.
 
 use armlock::requirements::{Requirements, Verdict};
-use armlock::{Error, Result};
+use armlock::Result;
 use std::path::Path;
 
 /// The process exit code when a requirement failed (docs/cli.md).
@@ -10,17 +10,7 @@ pub const REQUIREMENT_FAILED: i32 = 3;
 
 /// The `[requirements]` table of a TOML file; an error if it has none.
 pub fn load_file(p: &Path) -> Result<Requirements> {
-    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?;
-    let origin = p.display().to_string();
-    let r = Requirements::from_toml_str(&text, &origin)?;
-    if r.is_empty() {
-        return Err(Error::input(
-            origin,
-            "no [requirements] table (or an empty one): expected e.g. `[requirements]` \
-             with `min_phase_margin_deg = 30.0`",
-        ));
-    }
-    Ok(r)
+    Requirements::load(p)
 }
 
 /// Some requirement failed: the command printed everything and exits with

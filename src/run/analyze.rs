@@ -271,6 +271,7 @@ pub fn two_arm(
     req: &Requirements,
     progress: &dyn Fn(u64, u64),
 ) -> Result<crate::response::lisa::TwoArmAnalysis> {
+    crate::verdict::check(sys, req)?;
     let lp = sys.two_arm_loop()?;
     let scan = crate::response::scan::scan(&lp, settings, progress)?;
     let verdicts = judge(sys, req, Analysed::Scan(&scan))?;

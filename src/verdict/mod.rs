@@ -37,6 +37,7 @@ use record::{record, Evaluator, Measure};
 /// kind of design, a band too wide to sample (both name `requirements.KEY`), or an analysis
 /// of the wrong kind for the design.
 pub fn judge(sys: &System, req: &Requirements, a: Analysed<'_>) -> Result<Vec<Verdict>> {
+    check(sys, req)?;
     let r = record(sys, a)?;
     let mut out = Vec::with_capacity(req.count());
     // Steady-state figures exist only for a stable closed loop.
@@ -86,7 +87,7 @@ pub fn judge(sys: &System, req: &Requirements, a: Analysed<'_>) -> Result<Vec<Ve
         }));
     }
     if let Some(n) = req.min_nulls_bridged {
-        let m = r.nulls_bridged.as_ref().ok_or_else(|| refused(sys, &r, "min_nulls_bridged"))?;
+        let m = r.nulls_bridged.as_ref().ok_or_else(|| refused(sys, "min_nulls_bridged"))?;
         out.push(measured(m, "min_nulls_bridged", n as f64, |&x| {
             lower("min_nulls_bridged", x as f64, n as f64, None)
         }));
@@ -108,7 +109,7 @@ pub fn judge(sys: &System, req: &Requirements, a: Analysed<'_>) -> Result<Vec<Ve
         })));
     }
     if let Some(l) = req.max_pulling_hz {
-        let m = r.pulling_hz.as_ref().ok_or_else(|| refused(sys, &r, "max_pulling_hz"))?;
+        let m = r.pulling_hz.as_ref().ok_or_else(|| refused(sys, "max_pulling_hz"))?;
         out.push(gate(measured(m, "max_pulling_hz", l, |&x| {
             upper("max_pulling_hz", x, l, None)
         })));
@@ -136,6 +137,25 @@ pub fn judge(sys: &System, req: &Requirements, a: Analysed<'_>) -> Result<Vec<Ve
         }));
     }
     Ok(out)
+}
+
+/// Refuses, before any analysis runs, a requirement `sys`'s kind of analysis cannot define
+/// (the error names `requirements.KEY`); [`judge`] refuses the same.
+pub fn check(sys: &System, req: &Requirements) -> Result<()> {
+    if sys.needs_scan() {
+        for (key, asked) in [
+            ("min_nulls_bridged", req.min_nulls_bridged.is_some()),
+            ("max_pulling_hz", req.max_pulling_hz.is_some()),
+        ] {
+            if asked {
+                return Err(Error::input(
+                    format!("requirements.{key}"),
+                    format!("{} (design {})", record::SCAN_REFUSAL, sys.name()),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The refined worst margin `curve(f) / locked_noise(f)` of `sys`'s loop over the curve's
@@ -178,10 +198,10 @@ fn too_many(key: &str, n: usize, s: &Sampling) -> Error {
     )
 }
 
-fn refused(sys: &System, r: &record::Record, key: &str) -> Error {
+fn refused(sys: &System, key: &str) -> Error {
     Error::input(
         format!("requirements.{key}"),
-        format!("{} (design {})", r.refusal, sys.name()),
+        format!("{} (design {})", record::SCAN_REFUSAL, sys.name()),
     )
 }
 

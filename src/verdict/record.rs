@@ -129,13 +129,15 @@ pub(super) struct Record {
     pub peak: Measure<(f64, f64)>,
     /// Doppler pulling (Hz RMS); `None`: not defined for this loop (a refusal).
     pub pulling_hz: Option<Measure<f64>>,
-    /// What the refusals above say.
-    pub refusal: &'static str,
     /// The loop, for the curves and bands.
     pub eval: Evaluator,
 }
 
 const NO_CROSSING: &str = "no unity-gain crossing";
+
+/// Why a scanned design has no null count or pulling to judge.
+pub(super) const SCAN_REFUSAL: &str = "not defined for a scanned (two-arm or long-arm) \
+     design: the null count is a single short arm's, the pulling the shipped GRACE day's";
 
 /// The record of `sys` from what its analysis measured (the one place an analysis becomes
 /// the judge's record).
@@ -162,7 +164,6 @@ pub(super) fn record(sys: &System, a: Analysed<'_>) -> Result<Record> {
                 pulling_hz: Some(g.pulling_hz.ok_or_else(|| {
                     "not computed (the analysis ran without the Doppler)".to_string()
                 })),
-                refusal: "",
                 eval: Evaluator::of(sys, g.doppler_asd)?,
             })
         }
@@ -184,8 +185,6 @@ pub(super) fn record(sys: &System, a: Analysed<'_>) -> Result<Record> {
             nulls_bridged: None,
             peak: Ok((s.max_amplification, s.max_amplification_f)),
             pulling_hz: None,
-            refusal: "not defined for a scanned (two-arm or long-arm) design: the null count \
-                      is a single short arm's, and the pulling is the shipped GRACE day's",
             eval: Evaluator::of(sys, None)?,
         }),
         (Analysed::Grid(_), true) => Err(Error::failed(format!(

@@ -65,3 +65,4 @@ mod split_checks;
 mod study;
 mod study_lisa;
 mod tune;
+mod verdicts;
