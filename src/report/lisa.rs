@@ -248,7 +248,17 @@ pub fn reproduce(out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<PathBuf>> {
     };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| Error::failed(format!("serialising summary.json: {e}")))?;
-    for (name, text) in [("summary.json", json), ("report.md", page(&claims))] {
+    let mut md = page(&claims);
+    md.push_str(
+        "\n## Requirements\n\nEach design's own `[requirements]`, judged by the one judge on \
+         its scan (as `armlock analyze` does); curves on the eq. 34 budget's refined worst \
+         point. A steady-state requirement of an unstable loop fails whatever its value.\n",
+    );
+    for a in &analyses {
+        md.push_str(&format!("\n### {}\n\n", a.design));
+        md.push_str(&super::verdicts::markdown(&a.requirements));
+    }
+    for (name, text) in [("summary.json", json), ("report.md", md)] {
         let p = out.join(name);
         std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
         files.push(p);
@@ -423,6 +433,20 @@ fn claims(
              first null 1/(2 dtau) with E = 1. Unresolved",
         )
         .e(format!("{:.2}", tdi(me, 1))),
+        claim(
+            "worst TDI margin over the band",
+            "> 1 over the band (Fig. 23)",
+            format!("{:.3} at {:.4} Hz", m.tdi_worst.margin, m.tdi_worst.f),
+            if m.tdi_worst.margin >= 1.0 {
+                "agrees"
+            } else {
+                "differs"
+            },
+            "the eq. 34 budget's worst point over 0.1 mHz-1 Hz, refined between samples \
+             32 per comb period 1/(2 max tau) (docs/analysis.md); a 100-per-decade grid \
+             steps over it",
+        )
+        .e(format!("{:.3} at {:.4} Hz", me.tdi_worst.margin, me.tdi_worst.f)),
         claim(
             "TDI margins at 2 dtau = 0.026 s (Table 11)",
             "1.8 / 2.4",

@@ -20,6 +20,7 @@ pub mod metrics;
 pub mod page;
 pub mod runs;
 pub mod sim_figures;
+pub mod verdicts;
 
 use crate::design::Design;
 use crate::link::doppler::{doppler_asd, summarize, ChainConfig, ChainOutput};
@@ -344,6 +345,20 @@ pub fn reproduce(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Out
         json!({"settings": sp.settings, "stitch_hz": sp.stitch_hz}),
     );
     summary.insert("claims".into(), to_value(&claims)?);
+
+    // The paper's claims as a requirements file, judged as `analyze --requirements` does.
+    let vs = verdicts::against_paper(&design, dop.is_some())?;
+    summary.insert("requirements".into(), to_value(&vs)?);
+    let mut sr_ = Section::new("The paper's claims as requirements");
+    sr_.text(format!(
+        "{} judged against {} (the claims as limits; what `armlock tune` and `armlock analyze --requirements` read) by the one judge: {} of {} met. Curves are judged on the noise budget's refined worst point; a requirement whose measurement does not exist fails with the reason.",
+        design.name,
+        verdicts::PAPER_PATH,
+        vs.iter().filter(|v| v.pass).count(),
+        vs.len()
+    ));
+    sr_.table(verdicts::table(&vs));
+    sections.push(sr_);
 
     let mut sc = Section::new("Claims of the paper against our values");
     sc.text("Every value in the third column is computed in this run (the analysis on the exact delay or the simulations below); the paper's statements are quoted as the paper's. 'see note' marks qualitative or unavailable comparisons.");

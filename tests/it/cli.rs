@@ -436,17 +436,26 @@ fn analyze_judges_requirements() {
         ),
     )
     .unwrap();
-    let text = ok_in(
-        d,
-        &[
-            "analyze",
-            "--no-doppler",
-            "--requirements",
-            "req.toml",
-            "--out",
-            "req",
-        ],
-    );
+    // A requirement fails: everything is printed and written, and the exit code is 3.
+    let failing = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_armlock"))
+            .current_dir(d)
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(e.contains("1 of 2 requirements failed: min_phase_margin_deg"), "{e}");
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let text = failing(&[
+        "analyze",
+        "--no-doppler",
+        "--requirements",
+        "req.toml",
+        "--out",
+        "req",
+    ]);
     let with_text = std::fs::read_to_string(d.join("req/summary.json")).unwrap();
     let body = plain_text.trim_end().strip_suffix('}').unwrap().trim_end();
     assert!(
@@ -471,18 +480,15 @@ fn analyze_judges_requirements() {
         .lines()
         .any(|l| l.trim_start().starts_with("FAIL smallest phase margin")));
     // --json prints the same document.
-    let j = ok_in(
-        d,
-        &[
-            "analyze",
-            "--no-doppler",
-            "--requirements",
-            "req.toml",
-            "--json",
-            "--out",
-            "req2",
-        ],
-    );
+    let j = failing(&[
+        "analyze",
+        "--no-doppler",
+        "--requirements",
+        "req.toml",
+        "--json",
+        "--out",
+        "req2",
+    ]);
     assert_eq!(serde_json::from_str::<Value>(&j).unwrap(), with);
     std::fs::write(d.join("none.toml"), "[other]\nx = 1\n").unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_armlock"))

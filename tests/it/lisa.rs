@@ -278,7 +278,12 @@ fn lisa_mdal_analysis_judges_its_requirements() {
         .iter()
         .find(|v| v.name == "max_noise_amplification")
         .unwrap();
-    assert_eq!(amp.pass, a.scan.max_amplification <= 5.0);
+    // A steady-state requirement of a loop that is not stable fails, saying why.
+    assert_eq!(
+        amp.pass,
+        a.scan.stable && a.scan.max_amplification <= 5.0
+    );
+    assert_eq!(amp.note.is_some(), !a.scan.stable);
     for (f, m) in &a.tdi_margins {
         assert_eq!(*m, tdi_margin(&lp, &MdalNoise::default(), *f));
     }
