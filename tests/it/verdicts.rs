@@ -371,7 +371,8 @@ fn lisa_mdal_tdi_fails_near_0_97_hz() {
     same(&crate::common::shared::analysis("lisa-mdal").requirements, &v);
 }
 
-/// grace-fo against the paper: the terminal lists the JSON's verdicts, and the tuner's
+/// grace-fo against the paper: the terminal lists the JSON's verdicts, so does the
+/// reproduction report's `summary.json`, and the tuner's
 /// judge (the same judge on its cheaper metrics grid and banded pulling sum) gives the same
 /// names, passes and measured values: crossings and extrema to 1e-7, the pulling's banded
 /// periodogram to 1e-3 (docs/tuning.md).
@@ -387,6 +388,11 @@ fn grace_fo_text_json_and_tuner_agree() {
     let t = run(&["analyze", "--requirements", p, "--out", &dir("t")]);
     assert_eq!(t.status.code(), Some(3));
     text_lists(&String::from_utf8_lossy(&t.stdout), &v);
+
+    // The report judged the same design against the same file with the same judge.
+    let rep = crate::common::shared::summary(crate::common::shared::reproduced());
+    let rv: Vec<Verdict> = serde_json::from_value(rep["requirements"].clone()).unwrap();
+    same(&rv, &v);
 
     let sys = crate::common::shared::system("grace-fo");
     let req = Requirements::load(std::path::Path::new(p)).unwrap();
