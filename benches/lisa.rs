@@ -3,9 +3,9 @@
 
 use armlock::design::Design;
 use armlock::response::lisa::{mdal_budget, pulling_responses, MdalNoise};
-use armlock::run::analyze::two_arm;
 use armlock::response::orbit_pulling::{orbit_pulling, shipped_orbits, ErrorModel};
 use armlock::response::scan::ScanSettings;
+use armlock::run::analyze::two_arm;
 use armlock::system::System;
 use divan::{black_box, Bencher};
 use num_complex::Complex64;

@@ -389,7 +389,6 @@ fn toml_err(e: &toml::de::Error, text: &str, origin: &str) -> Error {
     Error::input(at, e.message().to_string())
 }
 
-
 /// One requirement's verdict (it reads back from a `summary.json`: a measurement that does
 /// not exist is written as `null` and read back as NaN).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -461,9 +460,12 @@ impl Verdict {
             self.describe(),
             num(self.measured),
             num(self.limit),
-            self.f.map_or(String::new(), |f| format!(" at {} Hz", num(f))),
+            self.f
+                .map_or(String::new(), |f| format!(" at {} Hz", num(f))),
             num(self.margin),
-            self.note.as_ref().map_or(String::new(), |n| format!(": {n}"))
+            self.note
+                .as_ref()
+                .map_or(String::new(), |n| format!(": {n}"))
         )
     }
 }

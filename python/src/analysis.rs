@@ -2,14 +2,14 @@
 
 use crate::design::design_arg;
 use crate::errors::{input, json_to_py, IntoPy};
-use armlock::response::{frequency_grid, Loop, MarginSettings, NoiseBudget};
 use armlock::requirements::Requirements;
+use armlock::response::{frequency_grid, Loop, MarginSettings, NoiseBudget};
 use armlock::run::{AnalyzeRequest, AnalyzeResult, DesignSource, DopplerSource};
-use std::path::PathBuf;
 use num_complex::Complex64;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::path::PathBuf;
 
 /// The analysis settings, validated with the CLI's rules (cli/analyze.rs `settings`).
 fn settings(f_min: f64, f_max: f64, per_decade: usize) -> PyResult<MarginSettings> {

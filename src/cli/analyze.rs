@@ -7,6 +7,7 @@ use armlock::run::{AnalyzeRequest, DopplerSource};
 use armlock::Error;
 use std::fmt::Write as _;
 
+use super::analyze_options::{scan_settings, settings};
 use super::{AFTER_HELP, DESIGN_HELP, INPUTS, JSON_HELP, OPTIONS, OUTPUTS};
 use std::path::PathBuf;
 
@@ -52,64 +53,6 @@ pub struct Args {
     /// [default: 200]. For a two-arm design: the scan's log steps per decade [default: 200].
     #[arg(long, value_name = "N", help_heading = OPTIONS)]
     pub per_decade: Option<usize>,
-}
-
-/// The grid settings from the command line, validated.
-fn settings(args: &Args) -> Result<MarginSettings, Error> {
-    let mut s = MarginSettings::default();
-    let f_min = args.f_min.unwrap_or(s.grid.f_min);
-    let f_max = args.f_max.unwrap_or(s.grid.f_max);
-    let ok = |x: f64| x.is_finite() && x > 0.0;
-    if !ok(f_min) || !ok(f_max) || f_min >= f_max {
-        return Err(Error::input(
-            "--f-min/--f-max",
-            format!("need finite 0 < f_min < f_max, got f_min = {f_min}, f_max = {f_max}"),
-        ));
-    }
-    let per_decade = per_decade(args)?.unwrap_or(s.grid.points_per_decade);
-    s.grid.f_min = f_min;
-    s.grid.f_max = f_max;
-    s.grid.points_per_decade = per_decade;
-    Ok(s)
-}
-
-fn per_decade(args: &Args) -> Result<Option<usize>, Error> {
-    match args.per_decade {
-        Some(n) if !(1..=10_000).contains(&n) => Err(Error::input(
-            "--per-decade",
-            format!("need 1..=10000 points per decade, got {n}"),
-        )),
-        n => Ok(n),
-    }
-}
-
-/// The scan settings of a two-arm design from the command line: `--f-min` is where it
-/// starts, `--per-decade` its log steps; `--f-max` is refused.
-fn scan_settings(args: &Args) -> Result<ScanSettings, Error> {
-    let mut s = ScanSettings::default();
-    if let Some(f) = args.f_max {
-        return Err(Error::input(
-            "--f-max",
-            format!(
-                "{f}: a two-arm design's scan has no upper end to set: it runs until a bound \
-                 on the loop's rational parts proves |L| < 1/2 at every higher frequency, \
-                 which the Nyquist count needs (drop --f-max)"
-            ),
-        ));
-    }
-    if let Some(f) = args.f_min {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(Error::input(
-                "--f-min",
-                format!("need a finite frequency > 0 Hz, got {f}"),
-            ));
-        }
-        s.f_min = f;
-    }
-    if let Some(n) = per_decade(args)? {
-        s.points_per_decade = n as f64;
-    }
-    Ok(s)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -2,6 +2,7 @@
 //! (help sections, option names, default outputs, `--json`, exit codes) are in docs/cli.md.
 
 mod analyze;
+mod analyze_options;
 mod asd;
 mod compare;
 mod completions;

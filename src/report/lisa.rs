@@ -446,7 +446,10 @@ fn claims(
              32 per comb period 1/(2 max tau) (docs/analysis.md); a 100-per-decade grid \
              steps over it",
         )
-        .e(format!("{:.3} at {:.4} Hz", me.tdi_worst.margin, me.tdi_worst.f)),
+        .e(format!(
+            "{:.3} at {:.4} Hz",
+            me.tdi_worst.margin, me.tdi_worst.f
+        )),
         claim(
             "TDI margins at 2 dtau = 0.026 s (Table 11)",
             "1.8 / 2.4",

@@ -133,7 +133,11 @@ pub fn refine_samples(
         if k < best_key {
             (best_key, best.f, best.value) = (k, fs[i], ys[i]);
         }
-        let left = if i == 0 { f64::INFINITY } else { key(ys[i - 1]) };
+        let left = if i == 0 {
+            f64::INFINITY
+        } else {
+            key(ys[i - 1])
+        };
         let right = if i + 1 == n {
             f64::INFINITY
         } else {

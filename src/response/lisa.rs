@@ -325,7 +325,11 @@ impl TwoArmAnalysis {
             ugf(&s.lower_ugf),
             ugf(&s.upper_ugf)
         );
-        let shown = if verbose { s.worst.len() } else { s.worst.len().min(5) };
+        let shown = if verbose {
+            s.worst.len()
+        } else {
+            s.worst.len().min(5)
+        };
         let _ = writeln!(
             o,
             "lowest phase margins ({shown} of the {} lowest the scan keeps, of {} crossings{}):",

@@ -4,11 +4,11 @@
 use super::{resolve_design, DesignSource, DopplerSource};
 use crate::requirements::{Requirements, Verdict};
 use crate::response::analysis::{add_doppler_of, analyze_system};
-use crate::response::scan::ScanSettings;
-use crate::verdict::{judge, Analysed};
 use crate::response::figures::{bode_figure, budget_figure, nyquist_figure};
+use crate::response::scan::ScanSettings;
 use crate::response::{db, frequency_grid, DesignAnalysis, Loop, MarginSettings, NoiseBudget};
 use crate::system::System;
+use crate::verdict::{judge, Analysed};
 use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -280,10 +280,8 @@ pub fn two_arm(
         .iter()
         .find(|c| c.preset.as_deref() == Some("tdi-capability"))
         .map_or([1e-4, 1.0], |c| c.band_hz);
-    let worst = crate::verdict::worst_curve_margin(
-        sys,
-        &crate::requirements::Curve::tdi_capability(tdi),
-    )?;
+    let worst =
+        crate::verdict::worst_curve_margin(sys, &crate::requirements::Curve::tdi_capability(tdi))?;
     Ok(crate::response::lisa::TwoArmAnalysis::new(
         sys, &lp, scan, settings, verdicts, worst,
     ))

@@ -18,14 +18,14 @@
 //! holds 10^5 nulls).
 
 use crate::design::Design;
-use crate::requirements::{Requirements, Verdict};
-use crate::verdict::{judge, Analysed, GridMeasures};
 use crate::link::DopplerSeries;
+use crate::requirements::{Requirements, Verdict};
 use crate::response::grid::logspace;
 use crate::response::margins::{grid_values, margins_on_values};
 use crate::response::nyquist::nyquist_on_values;
 use crate::response::{db, growing_poles, Loop, MarginSettings};
 use crate::system::System;
+use crate::verdict::{judge, Analysed, GridMeasures};
 use crate::Result;
 use num_complex::Complex64;
 use realfft::RealFftPlanner;
@@ -338,7 +338,12 @@ fn scan_metrics_judged(
     let band = s.band;
     let lp = match sys.two_arm_loop() {
         Ok(lp) => lp,
-        Err(e) => return (Metrics::failed(Status::Invalid, e.to_string()), Ok(Vec::new())),
+        Err(e) => {
+            return (
+                Metrics::failed(Status::Invalid, e.to_string()),
+                Ok(Vec::new()),
+            )
+        }
     };
     let r = match scan(&lp, &ScanSettings::default(), &|_, _| {}) {
         Ok(r) => r,

@@ -43,8 +43,12 @@ pub fn judge(sys: &System, req: &Requirements, a: Analysed<'_>) -> Result<Vec<Ve
     // Steady-state figures exist only for a stable closed loop.
     let unsteady = match &r.stable {
         Ok(true) => None,
-        Ok(false) => Some("the closed loop is unstable (Nyquist): it never reaches this steady state".to_string()),
-        Err(e) => Some(format!("stability not decided ({e}): the steady state is not known to exist")),
+        Ok(false) => Some(
+            "the closed loop is unstable (Nyquist): it never reaches this steady state".to_string(),
+        ),
+        Err(e) => Some(format!(
+            "stability not decided ({e}): the steady state is not known to exist"
+        )),
     };
     let gate = |mut v: Verdict| {
         if let Some(n) = &unsteady {
@@ -64,52 +68,78 @@ pub fn judge(sys: &System, req: &Requirements, a: Analysed<'_>) -> Result<Vec<Ve
         });
     }
     if let Some(rg) = req.lower_ugf_hz {
-        out.push(measured(&r.lower, "lower_ugf_hz", range_limit(rg), |&(f, _)| {
-            range("lower_ugf_hz", f, rg)
-        }));
+        out.push(measured(
+            &r.lower,
+            "lower_ugf_hz",
+            range_limit(rg),
+            |&(f, _)| range("lower_ugf_hz", f, rg),
+        ));
     }
     if let Some(rg) = req.lower_pm_deg {
-        out.push(measured(&r.lower, "lower_pm_deg", range_limit(rg), |&(f, pm)| {
-            Verdict {
+        out.push(measured(
+            &r.lower,
+            "lower_pm_deg",
+            range_limit(rg),
+            |&(f, pm)| Verdict {
                 f: Some(f),
                 ..range("lower_pm_deg", pm, rg)
-            }
-        }));
+            },
+        ));
     }
     if let Some(l) = req.min_phase_margin_deg {
-        out.push(measured(&r.min_pm, "min_phase_margin_deg", l, |&(pm, f)| {
-            lower("min_phase_margin_deg", pm, l, Some(f))
-        }));
+        out.push(measured(
+            &r.min_pm,
+            "min_phase_margin_deg",
+            l,
+            |&(pm, f)| lower("min_phase_margin_deg", pm, l, Some(f)),
+        ));
     }
     if let Some(rg) = req.upper_ugf_hz {
-        out.push(measured(&r.upper_hz, "upper_ugf_hz", range_limit(rg), |&f| {
-            range("upper_ugf_hz", f, rg)
-        }));
+        out.push(measured(
+            &r.upper_hz,
+            "upper_ugf_hz",
+            range_limit(rg),
+            |&f| range("upper_ugf_hz", f, rg),
+        ));
     }
     if let Some(n) = req.min_nulls_bridged {
-        let m = r.nulls_bridged.as_ref().ok_or_else(|| refused(sys, "min_nulls_bridged"))?;
+        let m = r
+            .nulls_bridged
+            .as_ref()
+            .ok_or_else(|| refused(sys, "min_nulls_bridged"))?;
         out.push(measured(m, "min_nulls_bridged", n as f64, |&x| {
             lower("min_nulls_bridged", x as f64, n as f64, None)
         }));
     }
     if let Some(l) = req.max_enhancement_db {
-        out.push(gate(measured(&r.peak, "max_enhancement_db", l, |&(x, f)| {
-            let db = crate::response::db(x);
-            Verdict {
-                pass: db <= l,
-                // In dB the margin is a difference; as a factor it keeps ">= 1 passes".
-                margin: 10f64.powf((l - db) / 20.0),
-                ..scalar("max_enhancement_db", db, l, Some(f))
-            }
-        })));
+        out.push(gate(measured(
+            &r.peak,
+            "max_enhancement_db",
+            l,
+            |&(x, f)| {
+                let db = crate::response::db(x);
+                Verdict {
+                    pass: db <= l,
+                    // In dB the margin is a difference; as a factor it keeps ">= 1 passes".
+                    margin: 10f64.powf((l - db) / 20.0),
+                    ..scalar("max_enhancement_db", db, l, Some(f))
+                }
+            },
+        )));
     }
     if let Some(l) = req.max_noise_amplification {
-        out.push(gate(measured(&r.peak, "max_noise_amplification", l, |&(x, f)| {
-            upper("max_noise_amplification", x, l, Some(f))
-        })));
+        out.push(gate(measured(
+            &r.peak,
+            "max_noise_amplification",
+            l,
+            |&(x, f)| upper("max_noise_amplification", x, l, Some(f)),
+        )));
     }
     if let Some(l) = req.max_pulling_hz {
-        let m = r.pulling_hz.as_ref().ok_or_else(|| refused(sys, "max_pulling_hz"))?;
+        let m = r
+            .pulling_hz
+            .as_ref()
+            .ok_or_else(|| refused(sys, "max_pulling_hz"))?;
         out.push(gate(measured(m, "max_pulling_hz", l, |&x| {
             upper("max_pulling_hz", x, l, None)
         })));
@@ -280,7 +310,12 @@ fn missing(name: &str, limit: f64, why: &str) -> Verdict {
 }
 
 /// `judged(x)` if measured, else [`missing`].
-fn measured<T>(m: &Measure<T>, name: &str, limit: f64, judged: impl FnOnce(&T) -> Verdict) -> Verdict {
+fn measured<T>(
+    m: &Measure<T>,
+    name: &str,
+    limit: f64,
+    judged: impl FnOnce(&T) -> Verdict,
+) -> Verdict {
     match m {
         Ok(x) => judged(x),
         Err(why) => missing(name, limit, why),

@@ -443,9 +443,17 @@ fn analyze_judges_requirements() {
             .args(args)
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.status.code(),
+            Some(3),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let e = String::from_utf8_lossy(&o.stderr).into_owned();
-        assert!(e.contains("1 of 2 requirements failed: min_phase_margin_deg"), "{e}");
+        assert!(
+            e.contains("1 of 2 requirements failed: min_phase_margin_deg"),
+            "{e}"
+        );
         String::from_utf8(o.stdout).unwrap()
     };
     let text = failing(&[

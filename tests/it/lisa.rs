@@ -279,10 +279,7 @@ fn lisa_mdal_analysis_judges_its_requirements() {
         .find(|v| v.name == "max_noise_amplification")
         .unwrap();
     // A steady-state requirement of a loop that is not stable fails, saying why.
-    assert_eq!(
-        amp.pass,
-        a.scan.stable && a.scan.max_amplification <= 5.0
-    );
+    assert_eq!(amp.pass, a.scan.stable && a.scan.max_amplification <= 5.0);
     assert_eq!(amp.note.is_some(), !a.scan.stable);
     for (f, m) in &a.tdi_margins {
         assert_eq!(*m, tdi_margin(&lp, &MdalNoise::default(), *f));

@@ -420,7 +420,13 @@ band_hz = [1e-4, 1.0]
     );
     // Judging them on a design's loop is tests/it/verdicts.rs.
     assert_eq!(r.count(), 5);
-    assert_eq!(r.curves[1].resolve("c").unwrap(), ResolvedCurve { name: "prestab-by-hand".into(), ..pre });
+    assert_eq!(
+        r.curves[1].resolve("c").unwrap(),
+        ResolvedCurve {
+            name: "prestab-by-hand".into(),
+            ..pre
+        }
+    );
 
     let bad = "[requirements]\nmin_phase_margin = 30.0\n";
     let e = Requirements::from_toml_str(bad, "x.toml")

@@ -68,7 +68,11 @@ fn our_e_makes_the_mdal_loop_stable_by_two_counts() {
     let s = sys("lisa-mdal-e");
     let a = crate::common::shared::analysis("lisa-mdal-e");
     eprint!("{}", a.text(false));
-    assert!(a.scan.stable && a.scan.encirclements == 0, "{}", a.text(false));
+    assert!(
+        a.scan.stable && a.scan.encirclements == 0,
+        "{}",
+        a.text(false)
+    );
     let worst = a.scan.worst[0];
     assert!(worst.phase_margin_deg > 30.0, "{worst:?}");
     assert!(a

@@ -115,7 +115,11 @@ fn rhp_zeros(l: impl Fn(Complex64) -> Complex64, eps: f64, sigma: f64, omega: f6
         let top = Complex64::new(eps + (sigma - eps) * t, omega);
         let right = Complex64::new(sigma, omega * t);
         for s in [top, right] {
-            assert!(l(s).norm() < 0.5, "|L({s})| = {}: box too small", l(s).norm());
+            assert!(
+                l(s).norm() < 0.5,
+                "|L({s})| = {}: box too small",
+                l(s).norm()
+            );
         }
     }
     let mut ws: Vec<f64> = vec![0.0];
@@ -327,7 +331,14 @@ fn lisa_mdal_tdi_fails_near_0_97_hz() {
     use armlock::response::lisa::{mdal_budget, MdalNoise};
     let tmp = tempfile::tempdir().unwrap();
     let dir = |n: &str| tmp.path().join(n).to_str().unwrap().to_string();
-    let j = run(&["analyze", "--design", "lisa-mdal", "--json", "--out", &dir("j")]);
+    let j = run(&[
+        "analyze",
+        "--design",
+        "lisa-mdal",
+        "--json",
+        "--out",
+        &dir("j"),
+    ]);
     assert_eq!(j.status.code(), Some(3));
     let (doc, v) = json_verdicts(&j);
     let sys = crate::common::shared::system("lisa-mdal");
@@ -363,12 +374,18 @@ fn lisa_mdal_tdi_fails_near_0_97_hz() {
     assert_eq!(txt.status.code(), Some(3));
     let text = String::from_utf8_lossy(&txt.stdout);
     assert!(
-        text.lines().nth(1).unwrap().starts_with("verdict: UNSTABLE"),
+        text.lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("verdict: UNSTABLE"),
         "{text}"
     );
     text_lists(&text, &v);
     // The LISA study report judged the same design with the same judge.
-    same(&crate::common::shared::analysis("lisa-mdal").requirements, &v);
+    same(
+        &crate::common::shared::analysis("lisa-mdal").requirements,
+        &v,
+    );
 }
 
 /// grace-fo against the paper: the terminal lists the JSON's verdicts, so does the
@@ -403,7 +420,11 @@ fn grace_fo_text_json_and_tuner_agree() {
         v.iter().map(|x| &x.name).collect::<Vec<_>>()
     );
     for (a, b) in tv.iter().zip(&v) {
-        let tol = if a.name == "max_pulling_hz" { 1e-3 } else { 1e-7 };
+        let tol = if a.name == "max_pulling_hz" {
+            1e-3
+        } else {
+            1e-7
+        };
         assert!(rel(a.measured, b.measured) <= tol, "{a:?} vs {b:?}");
         assert_eq!((a.pass, &a.key), (b.pass, &b.key), "{a:?} vs {b:?}");
     }
@@ -432,10 +453,18 @@ fn unknown_and_unsupported_keys_are_named() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("requirements.max_wobble"));
     let design = format!(
         "{}\n[requirements]\nmax_wobble = 1.0\n",
-        armlock::design::Design::load("grace-fo").unwrap().source_text
+        armlock::design::Design::load("grace-fo")
+            .unwrap()
+            .source_text
     );
     std::fs::write(d.join("g.toml"), design).unwrap();
-    let o = run(&["analyze", "--design", d.join("g.toml").to_str().unwrap(), "--out", &out]);
+    let o = run(&[
+        "analyze",
+        "--design",
+        d.join("g.toml").to_str().unwrap(),
+        "--out",
+        &out,
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("max_wobble"));
     for key in ["min_nulls_bridged = 5", "max_pulling_hz = 1e6"] {
@@ -489,7 +518,10 @@ fn two_arm_analyze_options_and_verbose() {
         serde_json::from_slice(&o.stdout).unwrap()
     };
     let base = doc(&with(&["--json"], "a"));
-    let told = doc(&with(&["--json", "--f-min", "1e-7", "--per-decade", "120"], "b"));
+    let told = doc(&with(
+        &["--json", "--f-min", "1e-7", "--per-decade", "120"],
+        "b",
+    ));
     assert_eq!(base["settings"]["f_min"].as_f64(), Some(1e-8));
     assert_eq!(told["settings"]["f_min"].as_f64(), Some(1e-7));
     assert_eq!(told["settings"]["points_per_decade"].as_f64(), Some(120.0));
