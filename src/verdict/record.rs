@@ -58,7 +58,10 @@ pub(super) enum Evaluator {
     /// The single-arm loop and its noise budget (src/response/budget.rs).
     Single { lp: Loop, budget: BudgetInputs },
     /// The two-arm loop and its eq. 34 budget (src/response/lisa.rs).
-    TwoArm { lp: TwoArmLoop, noise: MdalNoise },
+    TwoArm {
+        lp: Box<TwoArmLoop>,
+        noise: MdalNoise,
+    },
 }
 
 impl Evaluator {
@@ -67,7 +70,7 @@ impl Evaluator {
     pub(super) fn of(sys: &System, doppler: Option<&(Vec<f64>, Vec<f64>)>) -> Result<Evaluator> {
         Ok(if sys.needs_scan() {
             Evaluator::TwoArm {
-                lp: sys.two_arm_loop()?,
+                lp: Box::new(sys.two_arm_loop()?),
                 noise: MdalNoise::default(),
             }
         } else {
@@ -107,7 +110,7 @@ impl Evaluator {
     pub(super) fn period_hz(&self) -> Option<f64> {
         let t = match self {
             Evaluator::Single { lp, .. } => OpenLoop::max_delay(lp),
-            Evaluator::TwoArm { lp, .. } => OpenLoop::max_delay(lp),
+            Evaluator::TwoArm { lp, .. } => OpenLoop::max_delay(lp.as_ref()),
         };
         (t > 0.0 && t.is_finite()).then(|| 1.0 / t)
     }

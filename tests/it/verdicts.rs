@@ -269,7 +269,11 @@ fn parseval_pulling(one_way: &[f64], dt: f64, h: impl Fn(f64) -> Complex64) -> f
     fft.process(&mut y, &mut spec).unwrap();
     let mut sum = 0.0;
     for (k, c) in spec.iter().enumerate().skip(1) {
-        let w = if n % 2 == 0 && k == n / 2 { 1.0 } else { 2.0 };
+        let w = if n.is_multiple_of(2) && k == n / 2 {
+            1.0
+        } else {
+            2.0
+        };
         let p = w * c.norm_sqr() / (n as f64 * n as f64);
         sum += h(k as f64 / (n as f64 * dt)).norm_sqr() * p;
     }
