@@ -368,9 +368,18 @@ fn the_lisa_study_report_writes_its_figures_and_claims() {
     assert_eq!(td_row["agreement"], "agrees");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("fig_time_domain"));
+    let (claims_md, req_md) = md.split_once("\n## Requirements").unwrap();
     assert_eq!(
-        md.matches("\n| ").count(),
+        claims_md.matches("\n| ").count(),
         claims.len() + 1,
         "one row per claim + header"
     );
+    // Each design's verdicts: a header and one row each, as summary.json has them.
+    let verdicts: usize = v["analyses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["requirements"].as_array().unwrap().len() + 1)
+        .sum();
+    assert_eq!(req_md.matches("\n| ").count(), verdicts);
 }
