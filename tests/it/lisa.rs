@@ -278,14 +278,16 @@ fn lisa_mdal_analysis_judges_its_requirements() {
         .iter()
         .find(|v| v.name == "max_noise_amplification")
         .unwrap();
-    assert_eq!(amp.pass, a.scan.max_amplification <= 5.0);
+    // A steady-state requirement of a loop that is not stable fails, saying why.
+    assert_eq!(amp.pass, a.scan.stable && a.scan.max_amplification <= 5.0);
+    assert_eq!(amp.note.is_some(), !a.scan.stable);
     for (f, m) in &a.tdi_margins {
         assert_eq!(*m, tdi_margin(&lp, &MdalNoise::default(), *f));
     }
     // A loop with a worst phase margin of a degree or two and encirclements is the finding
     // round 1 confirmed by a closed-loop pole (tests/it/lisa_core.rs): the verdict agrees.
     assert_eq!(a.scan.stable, a.scan.encirclements == 0);
-    assert!(a.text().contains("UNSTABLE") != a.scan.stable);
+    assert!(a.text(false).contains("UNSTABLE") != a.scan.stable);
 }
 
 #[test]
@@ -366,9 +368,18 @@ fn the_lisa_study_report_writes_its_figures_and_claims() {
     assert_eq!(td_row["agreement"], "agrees");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("fig_time_domain"));
+    let (claims_md, req_md) = md.split_once("\n## Requirements").unwrap();
     assert_eq!(
-        md.matches("\n| ").count(),
+        claims_md.matches("\n| ").count(),
         claims.len() + 1,
         "one row per claim + header"
     );
+    // Each design's verdicts: a header and one row each, as summary.json has them.
+    let verdicts: usize = v["analyses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["requirements"].as_array().unwrap().len() + 1)
+        .sum();
+    assert_eq!(req_md.matches("\n| ").count(), verdicts);
 }
